@@ -1,0 +1,87 @@
+#include "common/text_proto.h"
+
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/io/tokenizer.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace swarm {
+namespace {
+
+using google::protobuf::Descriptor;
+using google::protobuf::FieldDescriptor;
+using google::protobuf::TextFormat;
+
+class FirstError : public google::protobuf::io::ErrorCollector {
+ public:
+  void AddError(int line, google::protobuf::io::ColumnNumber column,
+                const std::string& message) override {
+    if (!has_error) {
+      has_error = true;
+      this->line = line + 1;
+      this->column = column + 1;
+      this->message = message;
+    }
+  }
+  bool has_error = false;
+  int line = 0, column = 0;
+  std::string message;
+};
+
+}  // namespace
+
+TextProtoFile TextProtoFile::Load(const std::string& path, google::protobuf::Message* message) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ":0: cannot open the file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return Parse(path, text.str(), message);
+}
+
+TextProtoFile TextProtoFile::Parse(const std::string& name, const std::string& text,
+                                   google::protobuf::Message* message) {
+  TextProtoFile file(name, message);
+  FirstError errors;
+  TextFormat::Parser parser;
+  parser.RecordErrorsTo(&errors);
+  parser.WriteLocationsTo(file.tree_.get());
+  if (!parser.ParseFromString(text, message)) {
+    std::ostringstream what;
+    what << name << ":" << errors.line << ":" << errors.column << ": "
+         << (errors.has_error ? errors.message : "parse error");
+    throw ConfigError(what.str());
+  }
+  return file;
+}
+
+int TextProtoFile::LineOf(const std::string& path) const {
+  const TextFormat::ParseInfoTree* tree = tree_.get();
+  const Descriptor* type = message_->GetDescriptor();
+  int line = 0;
+  std::istringstream parts(path);
+  std::string part;
+  while (tree != nullptr && type != nullptr && std::getline(parts, part, '.')) {
+    int index = -1;
+    const size_t bracket = part.find('[');
+    if (bracket != std::string::npos) {
+      index = std::stoi(part.substr(bracket + 1));
+      part = part.substr(0, bracket);
+    }
+    const FieldDescriptor* field = type->FindFieldByName(part);
+    if (field == nullptr) break;
+    const auto location = tree->GetLocation(field, index);
+    if (location.line < 0) break;
+    line = location.line + 1;
+    if (field->type() != FieldDescriptor::TYPE_MESSAGE) break;
+    tree = tree->GetTreeForNested(field, index);
+    type = field->message_type();
+  }
+  return line;
+}
+
+void TextProtoFile::Fail(const std::string& path, const std::string& reason) const {
+  throw ConfigError(name_ + ":" + std::to_string(LineOf(path)) + ": " + path + ": " + reason);
+}
+
+}  // namespace swarm

@@ -1,0 +1,2 @@
+add_executable(swarm_sim swarm_sim.cpp)
+target_link_libraries(swarm_sim PRIVATE swarm_world)

@@ -1,0 +1,201 @@
+// swarm_sim: runs episodes of a scenario with a controller, prints progress, and writes
+// per-episode metrics (JSON) and optionally a replay (protobuf).
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "idl/replay.pb.h"
+#include "world/metrics.h"
+#include "world/scenario.h"
+#include "world/scripted.h"
+#include "world/world.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: swarm_sim --scenario FILE [options]
+
+Runs episodes of a scenario and reports how the swarm did.
+
+  --scenario FILE         scenario in protobuf text format (scenarios/*.pbtxt)
+  --controller NAME       scripted (default)
+  --distance METRIC       geodesic | euclidean (default: the scenario's)
+  --episodes N            episodes to run (default 1)
+  --seed S                seed (default: the scenario's); episode i of a run uses the world
+                          seeded with S and resets it i times
+  --metrics OUT.json      write one JSON object per episode, as a JSON array
+  --replay OUT.pb         write a replay: geometry once per episode, then every step
+  --quiet                 no progress lines
+  --help                  this text
+)";
+
+struct Options {
+  std::string scenario, controller = "scripted", distance, metrics, replay;
+  int episodes = 1;
+  bool has_seed = false, quiet = false;
+  uint64_t seed = 0;
+};
+
+[[noreturn]] void Usage(const std::string& error) {
+  std::fprintf(stderr, "swarm_sim: %s\n\n%s", error.c_str(), kUsage);
+  std::exit(2);
+}
+
+Options Parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) Usage(arg + " needs a value");
+      return argv[++i];
+    };
+    auto number = [&](const std::string& v) -> long long {
+      char* end = nullptr;
+      const long long n = std::strtoll(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || n < 0) Usage(arg + ": not a non-negative integer: " + v);
+      return n;
+    };
+    if (arg == "--help" || arg == "-h") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    } else if (arg == "--scenario") {
+      o.scenario = value();
+    } else if (arg == "--controller") {
+      o.controller = value();
+    } else if (arg == "--distance") {
+      o.distance = value();
+    } else if (arg == "--episodes") {
+      o.episodes = static_cast<int>(number(value()));
+    } else if (arg == "--seed") {
+      o.seed = number(value());
+      o.has_seed = true;
+    } else if (arg == "--metrics") {
+      o.metrics = value();
+    } else if (arg == "--replay") {
+      o.replay = value();
+    } else if (arg == "--quiet") {
+      o.quiet = true;
+    } else {
+      Usage("unknown option " + arg);
+    }
+  }
+  if (o.scenario.empty()) Usage("--scenario is required");
+  if (o.controller != "scripted") Usage("unknown controller '" + o.controller + "'");
+  if (!o.distance.empty() && o.distance != "geodesic" && o.distance != "euclidean")
+    Usage("--distance must be geodesic or euclidean, got '" + o.distance + "'");
+  if (o.episodes < 1) Usage("--episodes must be at least 1");
+  return o;
+}
+
+void RecordGeometry(const swarm::World& world, swarm::ReplayEpisode* ep) {
+  for (const auto& o : world.obstacles()) {
+    swarm::ReplayObstacle* r = ep->add_obstacles();
+    r->set_shape(o.geom.shape);
+    auto* c = r->mutable_center();
+    c->set_x(o.geom.center.x), c->set_y(o.geom.center.y), c->set_z(o.geom.center.z);
+    auto* s = r->mutable_size();
+    s->set_x(2 * o.geom.half.x), s->set_y(2 * o.geom.half.y), s->set_z(2 * o.geom.half.z);
+    r->set_moving(o.moving);
+  }
+}
+
+void RecordFrame(const swarm::World& world, swarm::ReplayEpisode* ep) {
+  swarm::ReplayFrame* f = ep->add_frames();
+  f->set_step(world.step());
+  for (const auto& p : world.agent_positions()) f->add_agents(p.x), f->add_agents(p.y), f->add_agents(p.z);
+  for (const auto& p : world.target_positions())
+    f->add_targets(p.x), f->add_targets(p.y), f->add_targets(p.z);
+  for (const auto& o : world.obstacles())
+    if (o.moving)
+      f->add_moving_obstacles(o.geom.center.x), f->add_moving_obstacles(o.geom.center.y),
+          f->add_moving_obstacles(o.geom.center.z);
+  const auto pos = world.agent_positions();
+  const float dc = world.scenario().sensing().comm_radius();
+  for (int a = 0; a < world.num_agents(); ++a)
+    for (int b = a + 1; b < world.num_agents(); ++b)
+      if (swarm::Distance(pos[a], pos[b]) <= dc) f->add_edges(a), f->add_edges(b);
+  for (int c : world.agent_cluster()) f->add_cluster(c);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options opt = Parse(argc, argv);
+  swarm::Scenario scenario;
+  try {
+    scenario = swarm::LoadScenario(opt.scenario);
+  } catch (const swarm::ConfigError& e) {
+    std::fprintf(stderr, "swarm_sim: %s\n", e.what());
+    return 1;
+  }
+  if (opt.distance == "geodesic") scenario.set_distance(swarm::GEODESIC);
+  if (opt.distance == "euclidean") scenario.set_distance(swarm::EUCLIDEAN);
+  if (opt.has_seed) scenario.set_seed(opt.seed);
+
+  swarm::World world(scenario, scenario.seed());
+  const int n = world.num_agents();
+  std::vector<float> actions(3 * n), obs(static_cast<size_t>(n) * world.obs_size()), rewards(n);
+  swarm::Replay replay;
+  if (!opt.replay.empty()) *replay.mutable_scenario() = scenario;
+  std::vector<swarm::EpisodeResult> results;
+  const auto start = std::chrono::steady_clock::now();
+  int64_t total_steps = 0;
+  const int64_t all_steps = static_cast<int64_t>(opt.episodes) * scenario.episode_steps();
+  for (int e = 0; e < opt.episodes; ++e) {
+    if (e > 0) world.Reset();
+    swarm::ReplayEpisode* ep = nullptr;
+    if (!opt.replay.empty()) {
+      ep = replay.add_episodes();
+      ep->set_episode(e);
+      RecordGeometry(world, ep);
+      RecordFrame(world, ep);
+    }
+    swarm::EpisodeMetrics metrics;
+    metrics.Begin(world, e);
+    bool done = false;
+    while (!done) {
+      swarm::ScriptedActions(world, actions);
+      done = world.Step(actions, obs, rewards);
+      metrics.Record(world);
+      if (ep != nullptr) RecordFrame(world, ep);
+      ++total_steps;
+      if (!opt.quiet && (total_steps % 300 == 0 || done)) {
+        const double secs =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const double rate = total_steps / std::max(secs, 1e-9);
+        std::fprintf(stderr,
+                     "\repisode %d/%d  step %d/%d  %.0f steps/s (%.0f agent-steps/s)  "
+                     "surround %.2f  components %d  ETA %.0fs   ",
+                     e + 1, opt.episodes, world.step(), scenario.episode_steps(), rate, rate * n,
+                     swarm::SurroundFraction(world), world.num_components(),
+                     (all_steps - total_steps) / std::max(rate, 1e-9));
+      }
+    }
+    results.push_back(metrics.Finish(world));
+    if (!opt.quiet) std::fprintf(stderr, "\n%s\n", results.back().ToJson().c_str());
+  }
+  if (!opt.metrics.empty()) {
+    std::ofstream out(opt.metrics + ".tmp");
+    out << "[\n";
+    for (size_t i = 0; i < results.size(); ++i)
+      out << "  " << results[i].ToJson() << (i + 1 < results.size() ? ",\n" : "\n");
+    out << "]\n";
+    out.close();
+    if (!out || std::rename((opt.metrics + ".tmp").c_str(), opt.metrics.c_str()) != 0) {
+      std::fprintf(stderr, "swarm_sim: cannot write %s\n", opt.metrics.c_str());
+      return 1;
+    }
+  }
+  if (!opt.replay.empty()) {
+    std::ofstream out(opt.replay + ".tmp", std::ios::binary);
+    if (!replay.SerializeToOstream(&out) || (out.close(), !out) ||
+        std::rename((opt.replay + ".tmp").c_str(), opt.replay.c_str()) != 0) {
+      std::fprintf(stderr, "swarm_sim: cannot write %s\n", opt.replay.c_str());
+      return 1;
+    }
+  }
+  return 0;
+}

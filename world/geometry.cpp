@@ -1,0 +1,37 @@
+#include "world/geometry.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace swarm {
+
+ShapeGeom MakeShape(Shape shape, const Vec3f& center, const Vec3f& size) {
+  ShapeGeom g{shape, center, size * 0.5f};
+  if (shape == SPHERE) g.half = {size.x * 0.5f, size.x * 0.5f, size.x * 0.5f};
+  if (shape == CYLINDER) g.half = {size.x * 0.5f, size.x * 0.5f, size.z * 0.5f};
+  return g;
+}
+
+Vec3f HalfExtents(const ShapeGeom& g) { return g.half; }
+
+float DistanceToShape(const ShapeGeom& g, const Vec3f& p) {
+  const Vec3f d = p - g.center;
+  switch (g.shape) {
+    case SPHERE:
+      return std::max(0.0f, Norm(d) - g.half.x);
+    case CYLINDER: {
+      const float radial = std::max(0.0f, std::hypot(d.x, d.y) - g.half.x);
+      const float axial = std::max(0.0f, std::fabs(d.z) - g.half.z);
+      return std::hypot(radial, axial);
+    }
+    case BOX:
+    default: {
+      const Vec3f out{std::max(0.0f, std::fabs(d.x) - g.half.x),
+                      std::max(0.0f, std::fabs(d.y) - g.half.y),
+                      std::max(0.0f, std::fabs(d.z) - g.half.z)};
+      return Norm(out);
+    }
+  }
+}
+
+}  // namespace swarm

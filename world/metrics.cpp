@@ -1,0 +1,95 @@
+#include "world/metrics.h"
+
+#include <algorithm>
+#include <sstream>
+
+namespace swarm {
+
+double SurroundFraction(const World& world) {
+  const float ds = world.scenario().sensing().safe_distance();
+  const float dc = world.scenario().sensing().comm_radius();
+  int in = 0;
+  for (int a = 0; a < world.num_agents(); ++a) {
+    const float d = Distance(world.agent_positions()[a],
+                             world.target_positions()[world.agent_target()[a]]);
+    in += d >= ds && d <= dc;
+  }
+  return static_cast<double>(in) / world.num_agents();
+}
+
+void EpisodeMetrics::Begin(const World& world, int episode) {
+  r_ = EpisodeResult{};
+  r_.episode = episode;
+  surround_.clear();
+  surround_.reserve(world.scenario().episode_steps());
+  spawn_failures_start_ = world.spawn_failures();
+}
+
+void EpisodeMetrics::Record(const World& world) {
+  const double s = SurroundFraction(world);
+  surround_.push_back(s);
+  ++r_.steps;
+  if (r_.first_surround_step < 0 && s >= 0.8) r_.first_surround_step = world.step();
+  const StepEvents& e = world.events();
+  r_.obstacle_collisions += e.obstacle_collisions;
+  r_.agent_collisions += e.agent_collisions;
+  r_.exits += e.exits;
+  const RewardTerms& t = world.reward_terms();
+  const int n = world.num_agents();
+  auto mean = [n](const std::vector<float>& v) {
+    double sum = 0;
+    for (float x : v) sum += x;
+    return sum / n;
+  };
+  r_.navigation += mean(t.navigation);
+  r_.organisation += mean(t.organisation);
+  r_.safety += mean(t.safety);
+  r_.swarm += mean(t.swarm);
+  r_.penalty += mean(t.penalty);
+  r_.multi_swarm += t.multi_swarm;
+}
+
+EpisodeResult EpisodeMetrics::Finish(const World& world) const {
+  EpisodeResult r = r_;
+  const size_t tail = std::min<size_t>(100, surround_.size());
+  double sum = 0;
+  for (size_t i = surround_.size() - tail; i < surround_.size(); ++i) sum += surround_[i];
+  r.surround_fraction = tail > 0 ? sum / tail : SurroundFraction(world);
+  if (r.steps > 0)
+    for (double* v : {&r.navigation, &r.organisation, &r.safety, &r.swarm, &r.penalty,
+                      &r.multi_swarm})
+      *v /= r.steps;
+  r.components_end = world.num_components();
+  r.component_sizes_end.assign(world.num_components(), 0);
+  for (int c : world.component()) ++r.component_sizes_end[c];
+  std::sort(r.component_sizes_end.rbegin(), r.component_sizes_end.rend());
+  r.agents_per_target_end.assign(world.num_targets(), 0);
+  for (int t : world.agent_target()) ++r.agents_per_target_end[t];
+  r.spawn_failures = world.spawn_failures() - spawn_failures_start_;
+  return r;
+}
+
+std::string EpisodeResult::ToJson() const {
+  std::ostringstream o;
+  auto list = [&](const std::vector<int>& v) {
+    o << "[";
+    for (size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
+    o << "]";
+  };
+  o << "{\"episode\": " << episode << ", \"steps\": " << steps
+    << ", \"surround_fraction\": " << surround_fraction
+    << ", \"first_surround_step\": " << first_surround_step
+    << ", \"obstacle_collisions\": " << obstacle_collisions
+    << ", \"agent_collisions\": " << agent_collisions << ", \"exits\": " << exits
+    << ", \"components_end\": " << components_end << ", \"component_sizes_end\": ";
+  list(component_sizes_end);
+  o << ", \"agents_per_target_end\": ";
+  list(agents_per_target_end);
+  o << ", \"mean_rewards\": {\"navigation\": " << navigation
+    << ", \"organisation\": " << organisation << ", \"safety\": " << safety
+    << ", \"swarm\": " << swarm << ", \"multi_swarm\": " << multi_swarm
+    << ", \"penalty\": " << penalty << "}, \"spawn_failures\": " << spawn_failures << "}";
+  return o.str();
+}
+
+}  // namespace swarm

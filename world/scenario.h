@@ -1,0 +1,23 @@
+// Loading and checking scenario files (idl/scenario.proto).
+#pragma once
+
+#include <string>
+
+#include "common/text_proto.h"
+#include "idl/scenario.pb.h"
+
+namespace swarm {
+
+// Reads and validates a scenario; throws ConfigError "FILE:LINE: FIELD: REASON".
+Scenario LoadScenario(const std::string& path);
+
+// Checks ranges and geometry. `file` (may be null) supplies line numbers for messages.
+void ValidateScenario(const Scenario& scenario, const TextProtoFile* file);
+
+// Voxel edge actually used: voxel_size, or arena_size / 50 when it is 0.
+float EffectiveVoxelSize(const Scenario& scenario);
+
+// Observation length per agent: P (3), sigmoid code (1), HVC (3 K), ToF (J), velocity (3).
+int ObservationSize(const Scenario& scenario);
+
+}  // namespace swarm

@@ -1,0 +1,65 @@
+// The per-agent observation terms and rewards of the paper as pure functions
+// (Eqs. 2, 3, 5-9 and Algorithm 1). Readings of the garbled formulas are explained in
+// docs/paper-mapping.md.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "world/vec.h"
+
+namespace swarm {
+
+// The paper's sigmoid code x / (1 + x) for x >= 0 (Eq. 2); 0 for x <= 0.
+inline float PaperSigmoid(float x) { return x > 0 ? x / (1.0f + x) : 0.0f; }
+
+// Eq. 3: reading of one ToF sensor whose ray hit at distance `hit` (negative: no hit)
+// with range `range`: 1 at contact, falling linearly to 0 at the range.
+inline float TofReading(float hit, float range) {
+  if (hit < 0 || hit >= range) return 0.0f;
+  return 1.0f - hit / range;
+}
+
+// J unit directions spread evenly over the sphere (Fibonacci lattice): the sensor layout.
+std::vector<Vec3f> TofDirections(int count);
+
+struct HvcParams {
+  int bins = 32;             // K
+  float comm_radius = 9;     // D_c
+  int others = 22;           // W: agents other than y in the world
+};
+
+// Algorithm 1 (HVC): for agent `self` among `positions`, writes 3*K values into `out`
+// (the x, y and z histograms, concatenated). Each neighbour within D_c adds
+// (1 - sigma(b / D_c)) / (3 W) to the bin of each axis component of its offset.
+void HvcHistogram(std::span<const Vec3f> positions, int self, const HvcParams& params,
+                  std::span<float> out);
+
+struct RewardParams {
+  float comm_radius = 9;    // D_c
+  float safe_distance = 3;  // D_s
+};
+
+// Eq. 5: navigation reward for an agent at distance b from its target.
+inline float NavigationReward(float b, const RewardParams& p) {
+  return b >= p.safe_distance ? 1.0f - PaperSigmoid((b - p.safe_distance) / p.comm_radius)
+                              : 1.0f;
+}
+
+// Eq. 6: organisation reward of agent `self`. -1 when a neighbour is closer than D_s or
+// no agent is within D_c; otherwise the mean over neighbours within D_c of
+// (1 - sigma((b - D_s) / D_c)) / 3. 0 for a lone agent in its world.
+float OrganisationReward(std::span<const Vec3f> positions, int self, const RewardParams& p);
+
+// Eq. 7: safety reward from the J ToF readings.
+inline float SafetyReward(std::span<const float> tof) {
+  float sum = 0;
+  for (float t : tof) sum += t;
+  return 1.0f - PaperSigmoid(sum);
+}
+
+// Eq. 9: mean over swarms of each swarm's mean RS. `swarm_of[a]` is agent a's swarm in
+// [0, swarms); swarms with no agent are skipped.
+float MultiSwarmReward(std::span<const float> rs, std::span<const int> swarm_of, int swarms);
+
+}  // namespace swarm
