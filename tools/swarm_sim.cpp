@@ -177,6 +177,14 @@ int main(int argc, char** argv) {
     results.push_back(metrics.Finish(world));
     if (!opt.quiet) std::fprintf(stderr, "\n%s\n", results.back().ToJson().c_str());
   }
+  if (!opt.quiet) {
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::fprintf(stderr, "%lld steps in %.2fs; geodesic fields: %lld updates, %.1f%% of the time\n",
+                 static_cast<long long>(total_steps), secs,
+                 static_cast<long long>(world.geodesic_updates()),
+                 100.0 * world.geodesic_seconds() / std::max(secs, 1e-9));
+  }
   if (!opt.metrics.empty()) {
     std::ofstream out(opt.metrics + ".tmp");
     out << "[\n";

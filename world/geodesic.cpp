@@ -12,6 +12,7 @@ VoxelGrid::VoxelGrid(float arena, float voxel)
 }
 
 void VoxelGrid::Clear() {
+  ++version_;
   const int m = n_ + 2;
   for (int z = 0; z < m; ++z)
     for (int y = 0; y < m; ++y)
@@ -22,6 +23,7 @@ void VoxelGrid::Clear() {
 }
 
 void VoxelGrid::Block(const ShapeGeom& shape, float inflate) {
+  ++version_;
   const Vec3f h = HalfExtents(shape);
   const Vec3f lo = shape.center - h - Vec3f{inflate, inflate, inflate};
   const Vec3f hi = shape.center + h + Vec3f{inflate, inflate, inflate};
@@ -55,18 +57,46 @@ int64_t VoxelGrid::FreeCount() const {
 }
 
 bool VoxelGrid::LineOfSight(const Vec3f& a, const Vec3f& b) const {
-  const float length = Distance(a, b);
-  const int samples = static_cast<int>(std::ceil(length / (0.5f * voxel_)));
-  const Vec3f step = samples > 0 ? (b - a) * (1.0f / samples) : Vec3f{};
-  Vec3f p = a;
-  for (int i = 0; i <= samples; ++i, p += step)
-    if (blocked_[IndexOf(p)]) return false;
+  // Amanatides-Woo traversal in voxel coordinates: every voxel the segment crosses, once.
+  const float hi = n_ - 1e-3f;
+  float pa[3], pb[3];
+  for (int k = 0; k < 3; ++k) {
+    pa[k] = std::clamp(a[k] / voxel_, 0.0f, hi);
+    pb[k] = std::clamp(b[k] / voxel_, 0.0f, hi);
+  }
+  const int m = n_ + 2;
+  const int stride[3] = {1, m, m * m};
+  int idx = 0, step[3], remaining[3];
+  float t_max[3], t_delta[3];
+  for (int k = 0; k < 3; ++k) {
+    const int c = static_cast<int>(pa[k]), e = static_cast<int>(pb[k]);
+    idx += (c + 1) * stride[k];
+    const float d = pb[k] - pa[k];
+    step[k] = d > 0 ? 1 : -1;
+    remaining[k] = std::abs(e - c);
+    t_delta[k] = d != 0 ? 1.0f / std::fabs(d) : 1e30f;
+    t_max[k] = d > 0 ? (c + 1 - pa[k]) * t_delta[k] : (d < 0 ? (pa[k] - c) * t_delta[k] : 1e30f);
+  }
+  if (blocked_[idx]) return false;
+  while (remaining[0] + remaining[1] + remaining[2] > 0) {
+    int k = -1;
+    for (int j = 0; j < 3; ++j)
+      if (remaining[j] > 0 && (k < 0 || t_max[j] < t_max[k])) k = j;
+    idx += step[k] * stride[k];
+    t_max[k] += t_delta[k];
+    --remaining[k];
+    if (blocked_[idx]) return false;
+  }
   return true;
 }
 
-void GeodesicField::Compute(const VoxelGrid& grid, const Vec3f& source) {
+void GeodesicField::Start(const VoxelGrid& grid, const Vec3f& source) {
+  const bool same_grid = grid_ == &grid && grid_version_ == grid.version() &&
+                         dist_.size() == static_cast<size_t>(grid.size());
+  grid_ = &grid;
+  grid_version_ = grid.version();
   if (dist_.size() != static_cast<size_t>(grid.size())) {
-    dist_.assign(grid.size(), kUnreached);
+    dist_.resize(grid.size());
     int k = 0;
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
@@ -78,65 +108,112 @@ void GeodesicField::Compute(const VoxelGrid& grid, const Vec3f& source) {
           ++k;
         }
     for (auto& b : buckets_) b.reserve(1024);
-  } else {
-    std::fill(dist_.begin(), dist_.end(), kUnreached);
   }
+  // Blocked voxels hold 0 so that relaxing into them always fails: one compare per
+  // neighbour instead of two. Queries check `blocked` before reading a distance. On the
+  // same grid only the voxels the last search touched need resetting.
+  if (same_grid) {
+    for (const int v : touched_) dist_[v] = grid.blocked(v) ? 0 : kUnreached;
+  } else {
+    for (int v = 0; v < grid.size(); ++v) dist_[v] = grid.blocked(v) ? 0 : kUnreached;
+    touched_.reserve(grid.size());
+  }
+  touched_.clear();
   source_ = source;
   source_index_ = grid.IndexOf(source);
+  valid_ = true;
   dist_[source_index_] = 0;
+  touched_.push_back(source_index_);
   for (auto& b : buckets_) b.clear();
   buckets_[0].push_back(source_index_);
-  size_t pending = 1;
-  for (uint32_t d = 0; pending > 0; ++d) {
-    std::vector<int>& bucket = buckets_[d % 18];
-    // Entries pushed into this bucket while it is scanned have distance d + 18 or more.
-    for (size_t i = 0; i < bucket.size(); ++i) {
-      const int v = bucket[i];
-      --pending;
-      if (dist_[v] != d) continue;  // stale entry
-      for (int k = 0; k < 26; ++k) {
-        const int w = v + offsets_[k];
-        const uint32_t nd = d + weights_[k];
-        if (grid.blocked(w) || nd >= dist_[w]) continue;
-        dist_[w] = nd;
-        buckets_[nd % 18].push_back(w);
-        ++pending;
-      }
+  pending_ = 1;
+  front_ = 0;
+  expanded_ = 0;
+}
+
+void GeodesicField::ExpandBucket() {
+  std::vector<int>& bucket = buckets_[front_ % 18];
+  // Edge weights are 10..17, so nothing is pushed into the bucket being scanned.
+  for (const int v : bucket) {
+    --pending_;
+    if (dist_[v] != front_) continue;  // stale entry
+    ++expanded_;
+    for (int k = 0; k < 26; ++k) {
+      const int w = v + offsets_[k];
+      const uint32_t nd = front_ + weights_[k];
+      if (nd >= dist_[w]) continue;
+      if (dist_[w] == kUnreached) touched_.push_back(w);
+      dist_[w] = nd;
+      buckets_[nd % 18].push_back(w);
+      ++pending_;
     }
-    bucket.clear();
   }
+  bucket.clear();
+  ++front_;
 }
 
-float GeodesicField::DistanceAt(const VoxelGrid& grid, const Vec3f& p) const {
-  int v = grid.IndexOf(p);
-  if (dist_[v] == kUnreached) v = Downhill(grid, v);
-  if (v < 0 || dist_[v] == kUnreached) return -1.0f;
-  if (v == source_index_) return Distance(p, source_);
-  return dist_[v] * 0.1f * grid.voxel() + Distance(p, grid.CenterOf(v));
+void GeodesicField::Complete() {
+  while (pending_ > 0) ExpandBucket();
 }
 
-int GeodesicField::Downhill(const VoxelGrid& grid, int index) const {
-  (void)grid;
+bool GeodesicField::Settle(int v, uint32_t limit) {
+  while (pending_ > 0 && dist_[v] >= front_ && front_ <= limit) ExpandBucket();
+  return dist_[v] < front_;
+}
+
+int GeodesicField::QueryVoxel(const Vec3f& p, uint32_t limit) {
+  const int v = grid_->IndexOf(p);
+  if (v == source_index_ || !grid_->blocked(v)) return v;
+  // Inside an inflated obstacle (touching it): use the nearest free neighbour.
   int best = -1;
-  uint32_t best_d = dist_[index];
   for (int k = 0; k < 26; ++k) {
-    const int w = index + offsets_[k];
-    if (dist_[w] < best_d) best_d = dist_[w], best = w;
+    const int w = v + offsets_[k];
+    if (grid_->blocked(w) && w != source_index_) continue;
+    if (Settle(w, limit) && (best < 0 || dist_[w] < dist_[best])) best = w;
   }
   return best;
 }
 
-Vec3f GeodesicField::DirectionAt(const VoxelGrid& grid, const Vec3f& p) const {
-  int v = grid.IndexOf(p);
+float GeodesicField::DistanceAt(const Vec3f& p) {
+  const int v = QueryVoxel(p, kUnreached - 1);
+  if (v < 0 || !Settle(v, kUnreached - 1)) return -1.0f;
+  if (v == source_index_) return Distance(p, source_);
+  return dist_[v] * 0.1f * grid_->voxel() + Distance(p, grid_->CenterOf(v));
+}
+
+float GeodesicField::CostAt(const Vec3f& p, float horizon) {
+  const uint32_t limit = static_cast<uint32_t>(horizon * 10.0f / grid_->voxel());
+  const int v = QueryVoxel(p, limit);
+  if (v >= 0 && Settle(v, limit)) {
+    if (v == source_index_) return Distance(p, source_);
+    return dist_[v] * 0.1f * grid_->voxel() + Distance(p, grid_->CenterOf(v));
+  }
+  return std::max(Distance(p, source_), horizon);
+}
+
+int GeodesicField::Downhill(int index) const {
+  int best = -1;
+  uint32_t best_d = grid_->blocked(index) && index != source_index_ ? kUnreached : dist_[index];
+  for (int k = 0; k < 26; ++k) {
+    const int w = index + offsets_[k];
+    if ((w == source_index_ || !grid_->blocked(w)) && dist_[w] < best_d) best_d = dist_[w], best = w;
+  }
+  return best;
+}
+
+Vec3f GeodesicField::DirectionAt(const Vec3f& p) {
+  int v = QueryVoxel(p, kUnreached - 1);
+  if (v < 0 || !Settle(v, kUnreached - 1)) return {};
   if (v == source_index_) return Normalized(source_ - p);
   Vec3f aim{};
   bool found = false;
+  // Every voxel downhill of a final voxel is final.
   for (int hop = 0; hop < 6; ++hop) {
-    const int next = Downhill(grid, v);
+    const int next = Downhill(v);
     if (next < 0) break;
     v = next;
-    const Vec3f c = v == source_index_ ? source_ : grid.CenterOf(v);
-    if (found && !grid.LineOfSight(p, c)) break;
+    const Vec3f c = v == source_index_ ? source_ : grid_->CenterOf(v);
+    if (found && !grid_->LineOfSight(p, c)) break;
     aim = c;
     found = true;
     if (v == source_index_) break;

@@ -160,6 +160,11 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   c.Positive("islands.cluster_distance", s.islands().cluster_distance());
   c.Positive("islands.reassign_period", s.islands().reassign_period());
   c.InRange("islands.hysteresis", s.islands().hysteresis(), 0, 1);
+  c.NonNegative("islands.cost_staleness", s.islands().cost_staleness());
+  if (s.islands().cost_horizon() <= s.islands().cluster_distance())
+    c.Fail("islands.cost_horizon", "must exceed islands.cluster_distance (" +
+                                       Checker::Str(s.islands().cluster_distance()) + "), got " +
+                                       Checker::Str(s.islands().cost_horizon()));
   c.NonNegative("rewards.multi_swarm_weight", s.rewards().multi_swarm_weight());
 
   // Free space: the explicit static obstacles, inflated by the drone radius, must leave room

@@ -33,6 +33,12 @@ void ScriptedActions(const World& world, std::span<float> actions, const Scripte
       const float t = tof[static_cast<size_t>(a) * j_count + j];
       if (t > 0) v -= dirs[j] * (p.avoidance_gain * t * t);
     }
+    // Stay inside the arena: push back within one unit of a face.
+    const float arena = s.arena_size();
+    for (int k = 0; k < 3; ++k) {
+      if (me[k] < 1.0f) v[k] += 1.0f - me[k];
+      if (me[k] > arena - 1.0f) v[k] -= me[k] - (arena - 1.0f);
+    }
     const float n = Norm(v);
     if (n > 1) v = v * (1.0f / n);
     actions[3 * a] = v.x, actions[3 * a + 1] = v.y, actions[3 * a + 2] = v.z;

@@ -81,6 +81,7 @@ World::World(const Scenario& scenario, uint64_t seed)
     spawn_hi_ = {arena_, arena_, arena_};
   }
   grid_ = VoxelGrid(arena_, EffectiveVoxelSize(scenario));
+  cost_grid_ = VoxelGrid(arena_, 2 * EffectiveVoxelSize(scenario));
 
   const int n = num_agents_;
   const int t = scenario.targets().count();
@@ -104,8 +105,8 @@ World::World(const Scenario& scenario, uint64_t seed)
   quota_.resize(t);
   slot_cluster_.resize(n);
   cost_.resize(static_cast<size_t>(n) * n);
-  fields_.resize(t);
-  field_voxel_.assign(t, -1);
+  nav_fields_.resize(t);
+  cost_fields_.resize(t);
   for (auto* v : {&terms_.navigation, &terms_.organisation, &terms_.safety, &terms_.swarm,
                   &terms_.penalty})
     v->assign(n, 0);
@@ -140,6 +141,7 @@ void World::BuildObstacles() {
   obstacle_movers_.clear();
   obstacle_geom_.clear();
   grid_.Clear();
+  cost_grid_.Clear();
   // Fixed random obstacles are drawn the same at every reset, from the world's seed.
   Rng fixed_rng(seed_ ^ 0x6f627374ULL);
   Rng& rng = scenario_.random_obstacles().fixed() ? fixed_rng : rng_;
@@ -167,6 +169,7 @@ void World::BuildObstacles() {
       if (Norm(m.axis) == 0) m.axis = {1, 0, 0};
     } else {
       grid_.Block(g, radius_);
+      cost_grid_.Block(g, radius_);
     }
     bullet_->world.addRigidBody(body.get(), kObstacleGroup, kAgentGroup);
     bullet_->obstacle_shapes.push_back(std::move(s));
@@ -254,7 +257,8 @@ void World::Reset() {
   std::fill(prev_touching_agent_.begin(), prev_touching_agent_.end(), 0);
   std::fill(prev_target_cluster_.begin(), prev_target_cluster_.end(), -1);
   events_ = {};
-  UpdateFields(true);
+  for (GeodesicField& f : nav_fields_) f.Invalidate();
+  for (GeodesicField& f : cost_fields_) f.Invalidate();
   AssignIslands(true);
   SenseAll();
   ComputeRewards();
@@ -282,7 +286,6 @@ void World::SetTargetPosition(int target, const Vec3f& p) {
 }
 
 void World::Sense() {
-  UpdateFields(false);
   AssignIslands(true);
   SenseAll();
   ComputeRewards();
@@ -355,48 +358,50 @@ void World::MoveTargetsAndObstacles() {
   }
 }
 
-void World::UpdateFields(bool force) {
-  if (scenario_.distance() != GEODESIC) return;
-  const auto start = std::chrono::steady_clock::now();
-  bool any = false;
-  for (size_t i = 0; i < targets_.size(); ++i) {
-    const int voxel = grid_.IndexOf(target_pos_[i]);
-    if (!force && voxel == field_voxel_[i]) continue;
-    fields_[i].Compute(grid_, target_pos_[i]);
-    field_voxel_[i] = voxel;
+GeodesicField& World::Field(int target, bool navigation, float tolerance) {
+  const Vec3f goal = target_pos_[target];
+  GeodesicField& f = navigation ? nav_fields_[target] : cost_fields_[target];
+  if (!f.valid() || Distance(goal, f.source()) > tolerance) {
+    f.Start(navigation ? grid_ : cost_grid_, goal);
     ++geodesic_updates_;
-    any = true;
   }
-  if (any)
-    geodesic_seconds_ +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return f;
 }
 
-float World::DistanceToTarget(const Vec3f& p, int target, Vec3f* direction) const {
+float World::DistanceToTarget(const Vec3f& p, int target, Vec3f* direction) {
   const Vec3f goal = target_pos_[target];
-  if (scenario_.distance() == GEODESIC && !grid_.LineOfSight(p, goal)) {
-    const float d = fields_[target].DistanceAt(grid_, p);
-    if (d >= 0) {
-      *direction = fields_[target].DirectionAt(grid_, p);
-      return d;
+  if (scenario_.distance() == GEODESIC) {
+    const auto start = std::chrono::steady_clock::now();
+    float d = -1;
+    if (!grid_.LineOfSight(p, goal)) {
+      // A field whose source is off by less than a voxel, or 10% of the way, still guides.
+      const float tolerance = std::max(grid_.voxel(), 0.1f * Distance(p, goal));
+      GeodesicField& f = Field(target, true, tolerance);
+      d = f.DistanceAt(p);
+      if (d >= 0) *direction = f.DirectionAt(p);
     }
+    geodesic_seconds_ +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (d >= 0) return d;
   }
   *direction = Normalized(goal - p);
   return Distance(p, goal);
 }
 
-float World::CostToTarget(const Vec3f& p, int target) const {
-  if (scenario_.distance() == GEODESIC) {
-    const float d = fields_[target].DistanceAt(grid_, p);
+float World::CostToTarget(const Vec3f& p, int target) {
+  const Vec3f goal = target_pos_[target];
+  if (scenario_.distance() == GEODESIC && !cost_grid_.LineOfSight(p, goal)) {
+    const float d = Field(target, false, scenario_.islands().cost_staleness()).CostAt(p, scenario_.islands().cost_horizon());
     if (d >= 0) return d;
   }
-  return Distance(p, target_pos_[target]);
+  return Distance(p, goal);
 }
 
 void World::AssignIslands(bool force) {
   const int t = num_targets(), n = num_agents_;
   const auto& isl = scenario_.islands();
   if (!force && step_ % isl.reassign_period() != 0) return;
+  const auto start = std::chrono::steady_clock::now();
   num_clusters_ = ClusterTargets(
       t, isl.cluster_distance(),
       [&](int i, int j) { return CostToTarget(target_pos_[j], i); }, target_cluster_, scratch_);
@@ -438,6 +443,9 @@ void World::AssignIslands(bool force) {
       if (best_d < 0 || d < best_d) best_d = d, agent_target_[a] = j;
     }
   }
+  if (scenario_.distance() == GEODESIC)
+    geodesic_seconds_ +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void World::SenseAll() {
@@ -559,7 +567,6 @@ bool World::Step(std::span<const float> actions, std::span<float> obs, std::span
   for (int a = 0; a < num_agents_; ++a) {
     if (outside_[a] || (touching_obstacle_[a] && w.respawn_on_obstacle_collision())) Respawn(a);
   }
-  UpdateFields(false);
   AssignIslands(false);
   SenseAll();
   ComputeRewards();

@@ -82,7 +82,8 @@ class World {
   };
   std::vector<ObstacleView> obstacles() const;
 
-  // Seconds spent recomputing geodesic fields since construction (for benchmarks).
+  // Seconds spent on geodesic distances (line-of-sight tests, field searches and the
+  // assignment that uses them) since construction, and fields started (for benchmarks).
   double geodesic_seconds() const { return geodesic_seconds_; }
   int64_t geodesic_updates() const { return geodesic_updates_; }
   // Times the position randomiser found no free spot and used its last candidate.
@@ -104,9 +105,11 @@ class World {
   Vec3f RandomFreePosition(const Vec3f& lo, const Vec3f& hi, float clearance, bool check_agents,
                            int skip_agent);
   void MoveTargetsAndObstacles();
-  void UpdateFields(bool force);
-  float DistanceToTarget(const Vec3f& p, int target, Vec3f* direction) const;
-  float CostToTarget(const Vec3f& p, int target) const;
+  // The target's navigation or cost field, restarted first if the target has moved more
+  // than `tolerance` from the field's source.
+  GeodesicField& Field(int target, bool navigation, float tolerance);
+  float DistanceToTarget(const Vec3f& p, int target, Vec3f* direction);
+  float CostToTarget(const Vec3f& p, int target);
   void AssignIslands(bool force);
   void SenseAll();
   void ComputeRewards();
@@ -133,8 +136,8 @@ class World {
   std::vector<TargetSlot> targets_;
 
   VoxelGrid grid_;
-  std::vector<GeodesicField> fields_;
-  std::vector<int> field_voxel_;
+  VoxelGrid cost_grid_;  // voxels twice as large, for assignment costs
+  std::vector<GeodesicField> nav_fields_, cost_fields_;
   double geodesic_seconds_ = 0;
   int64_t geodesic_updates_ = 0;
   int64_t spawn_failures_ = 0;
