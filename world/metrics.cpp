@@ -1,6 +1,7 @@
 #include "world/metrics.h"
 
 #include <algorithm>
+#include <functional>
 #include <sstream>
 
 namespace swarm {
@@ -30,6 +31,13 @@ void EpisodeMetrics::Record(const World& world) {
   surround_.push_back(s);
   ++r_.steps;
   if (r_.first_surround_step < 0 && s >= 0.8) r_.first_surround_step = world.step();
+  if (world.step() % 50 == 0) {
+    std::vector<int> row(1 + world.num_components(), 0);
+    row[0] = world.step();
+    for (int c : world.component()) ++row[1 + c];
+    std::sort(row.begin() + 1, row.end(), std::greater<int>());
+    r_.component_timeline.push_back(std::move(row));
+  }
   const StepEvents& e = world.events();
   r_.obstacle_collisions += e.obstacle_collisions;
   r_.agent_collisions += e.agent_collisions;
@@ -85,6 +93,12 @@ std::string EpisodeResult::ToJson() const {
   list(component_sizes_end);
   o << ", \"agents_per_target_end\": ";
   list(agents_per_target_end);
+  o << ", \"component_timeline\": [";
+  for (size_t i = 0; i < component_timeline.size(); ++i) {
+    o << (i ? ", " : "");
+    list(component_timeline[i]);
+  }
+  o << "]";
   o << ", \"mean_rewards\": {\"navigation\": " << navigation
     << ", \"organisation\": " << organisation << ", \"safety\": " << safety
     << ", \"swarm\": " << swarm << ", \"multi_swarm\": " << multi_swarm

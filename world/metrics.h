@@ -18,6 +18,9 @@ struct EpisodeResult {
   // First step at which at least 80% of the agents surround; -1 if never.
   int first_surround_step = -1;
   int64_t obstacle_collisions = 0, agent_collisions = 0, exits = 0;
+  // Every 50 steps: the step and the agent counts of the communication-graph components,
+  // largest first.
+  std::vector<std::vector<int>> component_timeline;
   int components_end = 0;
   std::vector<int> component_sizes_end;
   std::vector<int> agents_per_target_end;

@@ -29,10 +29,37 @@ void ScriptedActions(const World& world, std::span<float> actions, const Scripte
       const float d = Distance(me, pos[x]);
       if (d < sep) v += Normalized(me - pos[x]) * (p.separation_gain * (sep - d) / ds);
     }
+    // Cohesion: once at its target, drift towards the centre of the agents of the same
+    // cluster (sub-swarm) when farther from it than the preferred distance, so sub-swarms
+    // that share a cluster again merge into one.
+    Vec3f centre;
+    int mates = 0;
+    for (int x = 0; x < world.num_agents(); ++x)
+      if (world.agent_cluster()[x] == world.agent_cluster()[a]) centre += pos[x], ++mates;
+    centre = centre * (1.0f / mates);
+    const float to_centre = Distance(centre, me);
+    if (b <= dc && to_centre > preferred)
+      v += Normalized(centre - me) *
+           (p.cohesion_gain * std::clamp((to_centre - preferred) / dc, 0.0f, 1.0f));
+    const Vec3f plan = world.target_direction()[a];
+    // ToF avoidance, only for hits within avoid_distance. When the sensor that looks most
+    // along the planned direction sees nothing that close, the push may steer sideways but
+    // not hold the drone back: that lets it slip through a hole along the distance field.
+    const float t0 = 1.0f - p.avoid_distance / s.sensing().sensor_range();
+    Vec3f avoid;
+    int ahead = -1;
     for (int j = 0; j < j_count; ++j) {
       const float t = tof[static_cast<size_t>(a) * j_count + j];
-      if (t > 0) v -= dirs[j] * (p.avoidance_gain * t * t);
+      if (ahead < 0 || Dot(dirs[j], plan) > Dot(dirs[ahead], plan)) ahead = j;
+      if (t > t0) {
+        const float w = (t - t0) / (1.0f - t0);
+        avoid -= dirs[j] * (p.avoidance_gain * w * w);
+      }
     }
+    const bool clear_ahead = ahead < 0 || tof[static_cast<size_t>(a) * j_count + ahead] <= t0;
+    const float back = Dot(avoid, plan);
+    if (clear_ahead && back < 0) avoid -= plan * back;
+    v += avoid;
     // Stay inside the arena: push back within one unit of a face.
     const float arena = s.arena_size();
     for (int k = 0; k < 3; ++k) {
