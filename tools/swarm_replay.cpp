@@ -2,6 +2,8 @@
 // per agent per step (episode, step, agent, x, y, z, cluster), or draws one episode as a
 // picture (top and side views of the trajectories, and the communication-graph components
 // over time) with gnuplot.
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -10,12 +12,11 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include "idl/replay.pb.h"
 
 namespace {
-constexpr const char* kUsage = R"(usage: swarm_replay REPLAY.pb [--every N] [--png OUT.png [--episode E]]
+constexpr const char* kUsage =
+    R"(usage: swarm_replay REPLAY.pb [--every N] [--png OUT.png [--episode E]]
 
 Prints a replay as CSV on standard output: episode,step,agent,x,y,z,cluster.
   --every N     only every N-th step (default 1)
@@ -48,8 +49,8 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
     return 2;
   }
   const swarm::ReplayEpisode& ep = replay.episodes(episode);
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("swarm_replay_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("swarm_replay_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   // Paths: one gnuplot data block per agent and per target (blocks separated by two blank
   // lines).
@@ -58,8 +59,8 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
   const int t = ep.frames_size() > 0 ? ep.frames(0).targets_size() / 3 : 0;
   for (int a = 0; a < n; ++a) {
     for (const auto& f : ep.frames())
-      agents << f.agents(3 * a) << " " << f.agents(3 * a + 1) << " " << f.agents(3 * a + 2)
-             << " " << a << "\n";
+      agents << f.agents(3 * a) << " " << f.agents(3 * a + 1) << " " << f.agents(3 * a + 2) << " "
+             << a << "\n";
     agents << "\n\n";
   }
   for (int j = 0; j < t; ++j) {
@@ -73,8 +74,8 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
   const float arena = replay.scenario().arena_size();
   std::ofstream gp(dir / "plot.gp");
   gp << "set terminal pngcairo size 1800,620 font ',11' noenhanced\nset output '" << png << "'\n"
-     << "set multiplot layout 1,3 title '" << replay.scenario().name() << ", episode "
-     << episode << ": " << n << " agents, " << t << " targets'\n"
+     << "set multiplot layout 1,3 title '" << replay.scenario().name() << ", episode " << episode
+     << ": " << n << " agents, " << t << " targets'\n"
      << "set key off\nset size ratio -1\nunset colorbox\nset palette rgb 33,13,10\n";
   auto objects = [&](int u, int v) {
     int id = 1;
@@ -85,11 +86,11 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
       const float sv = v == 1 ? o.size().y() : o.size().z();
       const char* style = o.moving() ? "fc rgb '#e0a0a0'" : "fc rgb '#b0b0b0'";
       if (o.shape() == swarm::SPHERE || (o.shape() == swarm::CYLINDER && v == 1))
-        gp << "set object " << id++ << " circle at " << cu << "," << cv << " size "
-           << su / 2 << " fs solid 0.6 noborder " << style << " behind\n";
+        gp << "set object " << id++ << " circle at " << cu << "," << cv << " size " << su / 2
+           << " fs solid 0.6 noborder " << style << " behind\n";
       else
-        gp << "set object " << id++ << " rect center " << cu << "," << cv << " size " << su
-           << "," << sv << " fs solid 0.6 noborder " << style << " behind\n";
+        gp << "set object " << id++ << " rect center " << cu << "," << cv << " size " << su << ","
+           << sv << " fs solid 0.6 noborder " << style << " behind\n";
     }
   };
   const char* views[2][3] = {{"top view", "x", "y"}, {"side view", "x", "z"}};
@@ -100,8 +101,8 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
        << "'\nset ylabel '" << views[view][2] << "'\nset xrange [0:" << arena
        << "]\nset yrange [0:" << arena << "]\n"
        << "plot '" << (dir / "agents.dat").string() << "' u 1:" << (view == 0 ? 2 : 3)
-       << ":4 w l lw 1 lc palette, '" << (dir / "targets.dat").string() << "' u 1:"
-       << (view == 0 ? 2 : 3) << " w l lw 3 lc rgb 'black'\n";
+       << ":4 w l lw 1 lc palette, '" << (dir / "targets.dat").string()
+       << "' u 1:" << (view == 0 ? 2 : 3) << " w l lw 3 lc rgb 'black'\n";
   }
   gp << "unset object\nset size noratio\nset title 'communication graph'\nset xlabel 'step'\n"
      << "set ylabel 'components'\nset autoscale\nset yrange [0:*]\nplot '"

@@ -105,7 +105,8 @@ void RecordGeometry(const swarm::World& world, swarm::ReplayEpisode* ep) {
 void RecordFrame(const swarm::World& world, swarm::ReplayEpisode* ep) {
   swarm::ReplayFrame* f = ep->add_frames();
   f->set_step(world.step());
-  for (const auto& p : world.agent_positions()) f->add_agents(p.x), f->add_agents(p.y), f->add_agents(p.z);
+  for (const auto& p : world.agent_positions())
+    f->add_agents(p.x), f->add_agents(p.y), f->add_agents(p.z);
   for (const auto& p : world.target_positions())
     f->add_targets(p.x), f->add_targets(p.y), f->add_targets(p.z);
   for (const auto& o : world.obstacles())

@@ -1,5 +1,5 @@
 # The simulation: Scenario -> World; Step(actions) -> observations, rewards.
 add_library(swarm_world STATIC
-  geodesic.cpp geometry.cpp islands.cpp metrics.cpp scenario.cpp scripted.cpp sensing.cpp
+  batch.cpp geodesic.cpp geometry.cpp islands.cpp metrics.cpp scenario.cpp scripted.cpp sensing.cpp
   world.cpp)
 target_link_libraries(swarm_world PUBLIC swarm_common PkgConfig::BULLET)

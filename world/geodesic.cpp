@@ -27,7 +27,9 @@ void VoxelGrid::Block(const ShapeGeom& shape, float inflate) {
   const Vec3f h = HalfExtents(shape);
   const Vec3f lo = shape.center - h - Vec3f{inflate, inflate, inflate};
   const Vec3f hi = shape.center + h + Vec3f{inflate, inflate, inflate};
-  auto cell = [&](float v) { return std::clamp(static_cast<int>(std::floor(v / voxel_)), 0, n_ - 1); };
+  auto cell = [&](float v) {
+    return std::clamp(static_cast<int>(std::floor(v / voxel_)), 0, n_ - 1);
+  };
   const int m = n_ + 2;
   for (int z = cell(lo.z); z <= cell(hi.z); ++z)
     for (int y = cell(lo.y); y <= cell(hi.y); ++y)
@@ -39,7 +41,9 @@ void VoxelGrid::Block(const ShapeGeom& shape, float inflate) {
 }
 
 int VoxelGrid::IndexOf(const Vec3f& p) const {
-  auto cell = [&](float v) { return std::clamp(static_cast<int>(std::floor(v / voxel_)), 0, n_ - 1) + 1; };
+  auto cell = [&](float v) {
+    return std::clamp(static_cast<int>(std::floor(v / voxel_)), 0, n_ - 1) + 1;
+  };
   const int m = n_ + 2;
   return (cell(p.z) * m + cell(p.y)) * m + cell(p.x);
 }
@@ -90,25 +94,30 @@ bool VoxelGrid::LineOfSight(const Vec3f& a, const Vec3f& b) const {
   return true;
 }
 
+void GeodesicField::Prepare(const VoxelGrid& grid) {
+  if (dist_.size() == static_cast<size_t>(grid.size())) return;
+  dist_.resize(grid.size());
+  int k = 0;
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int axes = (dx != 0) + (dy != 0) + (dz != 0);
+        if (axes == 0) continue;
+        offsets_[k] = dz * grid.stride_z() + dy * grid.stride_y() + dx;
+        weights_[k] = axes == 1 ? 10 : (axes == 2 ? 14 : 17);
+        ++k;
+      }
+  for (auto& b : buckets_) b.reserve(grid.size() / 16 + 64);
+  touched_.reserve(grid.size());
+}
+
 void GeodesicField::Start(const VoxelGrid& grid, const Vec3f& source) {
   const bool same_grid = grid_ == &grid && grid_version_ == grid.version() &&
                          dist_.size() == static_cast<size_t>(grid.size());
+  Prepare(grid);
   grid_ = &grid;
   grid_version_ = grid.version();
-  if (dist_.size() != static_cast<size_t>(grid.size())) {
-    dist_.resize(grid.size());
-    int k = 0;
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int axes = (dx != 0) + (dy != 0) + (dz != 0);
-          if (axes == 0) continue;
-          offsets_[k] = dz * grid.stride_z() + dy * grid.stride_y() + dx;
-          weights_[k] = axes == 1 ? 10 : (axes == 2 ? 14 : 17);
-          ++k;
-        }
-    for (auto& b : buckets_) b.reserve(1024);
-  }
+
   // Blocked voxels hold 0 so that relaxing into them always fails: one compare per
   // neighbour instead of two. Queries check `blocked` before reading a distance. On the
   // same grid only the voxels the last search touched need resetting.
@@ -116,7 +125,6 @@ void GeodesicField::Start(const VoxelGrid& grid, const Vec3f& source) {
     for (const int v : touched_) dist_[v] = grid.blocked(v) ? 0 : kUnreached;
   } else {
     for (int v = 0; v < grid.size(); ++v) dist_[v] = grid.blocked(v) ? 0 : kUnreached;
-    touched_.reserve(grid.size());
   }
   touched_.clear();
   source_ = source;
@@ -196,7 +204,8 @@ int GeodesicField::Downhill(int index) const {
   uint32_t best_d = grid_->blocked(index) && index != source_index_ ? kUnreached : dist_[index];
   for (int k = 0; k < 26; ++k) {
     const int w = index + offsets_[k];
-    if ((w == source_index_ || !grid_->blocked(w)) && dist_[w] < best_d) best_d = dist_[w], best = w;
+    if ((w == source_index_ || !grid_->blocked(w)) && dist_[w] < best_d)
+      best_d = dist_[w], best = w;
   }
   return best;
 }

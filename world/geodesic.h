@@ -53,8 +53,9 @@ class GeodesicField {
  public:
   static constexpr uint32_t kUnreached = 0xffffffffu;
 
+  // Sizes the buffers for `grid`, so that Start() and queries allocate nothing.
+  void Prepare(const VoxelGrid& grid);
   // Starts a new field from `source` over `grid` (which must outlive the field's use).
-  // Allocation-free after the first call on a grid of the same size.
   void Start(const VoxelGrid& grid, const Vec3f& source);
   // Settles every reachable voxel.
   void Complete();

@@ -11,8 +11,8 @@ double SurroundFraction(const World& world) {
   const float dc = world.scenario().sensing().comm_radius();
   int in = 0;
   for (int a = 0; a < world.num_agents(); ++a) {
-    const float d = Distance(world.agent_positions()[a],
-                             world.target_positions()[world.agent_target()[a]]);
+    const float d =
+        Distance(world.agent_positions()[a], world.target_positions()[world.agent_target()[a]]);
     in += d >= ds && d <= dc;
   }
   return static_cast<double>(in) / world.num_agents();
@@ -64,8 +64,8 @@ EpisodeResult EpisodeMetrics::Finish(const World& world) const {
   for (size_t i = surround_.size() - tail; i < surround_.size(); ++i) sum += surround_[i];
   r.surround_fraction = tail > 0 ? sum / tail : SurroundFraction(world);
   if (r.steps > 0)
-    for (double* v : {&r.navigation, &r.organisation, &r.safety, &r.swarm, &r.penalty,
-                      &r.multi_swarm})
+    for (double* v :
+         {&r.navigation, &r.organisation, &r.safety, &r.swarm, &r.penalty, &r.multi_swarm})
       *v /= r.steps;
   r.components_end = world.num_components();
   r.component_sizes_end.assign(world.num_components(), 0);

@@ -24,8 +24,7 @@ struct EpisodeResult {
   int components_end = 0;
   std::vector<int> component_sizes_end;
   std::vector<int> agents_per_target_end;
-  double navigation = 0, organisation = 0, safety = 0, swarm = 0, multi_swarm = 0,
-         penalty = 0;
+  double navigation = 0, organisation = 0, safety = 0, swarm = 0, multi_swarm = 0, penalty = 0;
   int64_t spawn_failures = 0;
 
   std::string ToJson() const;

@@ -91,7 +91,8 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
     for (const char* k : {"x", "y", "z"}) {
       const int i = k[0] - 'x';
       if (ToVec(a.spawn_box().min())[i] > ToVec(a.spawn_box().max())[i])
-        c.Fail(std::string("agents.spawn_box.max.") + k, std::string("must be >= spawn_box.min.") + k);
+        c.Fail(std::string("agents.spawn_box.max.") + k,
+               std::string("must be >= spawn_box.min.") + k);
     }
   }
 
@@ -120,9 +121,8 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   c.NonNegative("random_obstacles.count", r.count());
   c.Positive("random_obstacles.min_size", r.min_size());
   if (r.max_size() < r.min_size())
-    c.Fail("random_obstacles.max_size",
-           "must be >= min_size (" + Checker::Str(r.min_size()) + "), got " +
-               Checker::Str(r.max_size()));
+    c.Fail("random_obstacles.max_size", "must be >= min_size (" + Checker::Str(r.min_size()) +
+                                            "), got " + Checker::Str(r.max_size()));
   c.InRange("random_obstacles.moving_fraction", r.moving_fraction(), 0, 1);
   c.CheckMotion("random_obstacles.motion", r.motion(), arena);
 

@@ -24,9 +24,9 @@ inline float TofReading(float hit, float range) {
 std::vector<Vec3f> TofDirections(int count);
 
 struct HvcParams {
-  int bins = 32;             // K
-  float comm_radius = 9;     // D_c
-  int others = 22;           // W: agents other than y in the world
+  int bins = 32;          // K
+  float comm_radius = 9;  // D_c
+  int others = 22;        // W: agents other than y in the world
 };
 
 // Algorithm 1 (HVC): for agent `self` among `positions`, writes 3*K values into `out`
@@ -42,8 +42,7 @@ struct RewardParams {
 
 // Eq. 5: navigation reward for an agent at distance b from its target.
 inline float NavigationReward(float b, const RewardParams& p) {
-  return b >= p.safe_distance ? 1.0f - PaperSigmoid((b - p.safe_distance) / p.comm_radius)
-                              : 1.0f;
+  return b >= p.safe_distance ? 1.0f - PaperSigmoid((b - p.safe_distance) / p.comm_radius) : 1.0f;
 }
 
 // Eq. 6: organisation reward of agent `self`. -1 when a neighbour is closer than D_s or

@@ -107,8 +107,10 @@ World::World(const Scenario& scenario, uint64_t seed)
   cost_.resize(static_cast<size_t>(n) * n);
   nav_fields_.resize(t);
   cost_fields_.resize(t);
-  for (auto* v : {&terms_.navigation, &terms_.organisation, &terms_.safety, &terms_.swarm,
-                  &terms_.penalty})
+  if (scenario.distance() == GEODESIC)
+    for (int i = 0; i < t; ++i) nav_fields_[i].Prepare(grid_), cost_fields_[i].Prepare(cost_grid_);
+  for (auto* v :
+       {&terms_.navigation, &terms_.organisation, &terms_.safety, &terms_.swarm, &terms_.penalty})
     v->assign(n, 0);
 
   btDiscreteDynamicsWorld& w = bullet_->world;
@@ -192,9 +194,9 @@ void World::BuildObstacles() {
     if (rng.Uniform() < r.moving_fraction()) {
       motion = r.motion();
       if (motion.pattern() == Motion::OSCILLATE && !motion.has_axis()) {
-        const Vec3f axis = Normalized(
-            Vec3f{static_cast<float>(rng.Normal()), static_cast<float>(rng.Normal()),
-                  static_cast<float>(rng.Normal())});
+        const Vec3f axis =
+            Normalized(Vec3f{static_cast<float>(rng.Normal()), static_cast<float>(rng.Normal()),
+                             static_cast<float>(rng.Normal())});
         motion.mutable_axis()->set_x(axis.x);
         motion.mutable_axis()->set_y(axis.y);
         motion.mutable_axis()->set_z(axis.z);
@@ -298,9 +300,9 @@ void World::MoveTargetsAndObstacles() {
     const Motion& mo = m.motion;
     switch (mo.pattern()) {
       case Motion::OSCILLATE:
-        return Clamp(m.start + m.axis * (mo.amplitude() *
-                                         std::sin(kTwoPi * t / mo.period() + mo.phase())),
-                     lo, hi);
+        return Clamp(
+            m.start + m.axis * (mo.amplitude() * std::sin(kTwoPi * t / mo.period() + mo.phase())),
+            lo, hi);
       case Motion::WAYPOINTS:
       case Motion::RANDOM_WAYPOINTS: {
         if (m.dwell > 0) {
@@ -391,7 +393,8 @@ float World::DistanceToTarget(const Vec3f& p, int target, Vec3f* direction) {
 float World::CostToTarget(const Vec3f& p, int target) {
   const Vec3f goal = target_pos_[target];
   if (scenario_.distance() == GEODESIC && !cost_grid_.LineOfSight(p, goal)) {
-    const float d = Field(target, false, scenario_.islands().cost_staleness()).CostAt(p, scenario_.islands().cost_horizon());
+    const float d = Field(target, false, scenario_.islands().cost_staleness())
+                        .CostAt(p, scenario_.islands().cost_horizon());
     if (d >= 0) return d;
   }
   return Distance(p, goal);
@@ -403,8 +406,8 @@ void World::AssignIslands(bool force) {
   if (!force && step_ % isl.reassign_period() != 0) return;
   const auto start = std::chrono::steady_clock::now();
   num_clusters_ = ClusterTargets(
-      t, isl.cluster_distance(),
-      [&](int i, int j) { return CostToTarget(target_pos_[j], i); }, target_cluster_, scratch_);
+      t, isl.cluster_distance(), [&](int i, int j) { return CostToTarget(target_pos_[j], i); },
+      target_cluster_, scratch_);
   ClusterQuotas(n, target_cluster_, num_clusters_, quota_);
   for (int c = 0, slot = 0; c < num_clusters_; ++c)
     for (int q = 0; q < quota_[c]; ++q) slot_cluster_[slot++] = c;
@@ -582,8 +585,8 @@ void World::Observe(std::span<float> obs) const {
   for (int a = 0; a < num_agents_; ++a) {
     float* o = &obs[static_cast<size_t>(a) * obs_size_];
     const Vec3f p = target_dir_[a];
-    o[0] = p.x, o[1] = p.y, o[2] = p.z;           // Eq. 1
-    o[3] = PaperSigmoid(target_dist_[a] / dc_);  // Eq. 2
+    o[0] = p.x, o[1] = p.y, o[2] = p.z;                                   // Eq. 1
+    o[3] = PaperSigmoid(target_dist_[a] / dc_);                           // Eq. 2
     HvcHistogram(agent_pos_, a, hp, std::span<float>(o + 4, 3 * bins_));  // Algorithm 1
     const float* t = &tof_[static_cast<size_t>(a) * tof_count_];
     std::copy(t, t + tof_count_, o + 4 + 3 * bins_);  // Eq. 3

@@ -1,0 +1,112 @@
+// WorldBatch: contiguous observations for all worlds, resets at episode end, and a step
+// loop that does not touch the heap.
+#include "world/batch.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <vector>
+
+#include "world/scenario.h"
+#include "world/scripted.h"
+
+namespace {
+std::atomic<bool> counting{false};
+std::atomic<long> allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace swarm {
+namespace {
+
+// Moving targets with the random tick, moving obstacles, three clusters' worth of targets:
+// every code path of the step.
+Scenario Busy(int episode_steps) {
+  Scenario s;
+  s.set_arena_size(30);
+  s.set_episode_steps(episode_steps);
+  s.mutable_agents()->set_count(12);
+  RandomObstacles* r = s.mutable_random_obstacles();
+  r->set_count(20);
+  r->set_min_size(1);
+  r->set_max_size(4);
+  r->add_shapes(BOX);
+  r->add_shapes(SPHERE);
+  r->add_shapes(CYLINDER);
+  r->set_moving_fraction(0.3f);
+  r->mutable_motion()->set_pattern(Motion::OSCILLATE);
+  Targets* t = s.mutable_targets();
+  t->set_count(3);
+  t->mutable_motion()->set_pattern(Motion::RANDOM_WAYPOINTS);
+  t->mutable_motion()->set_speed(3);
+  t->mutable_random_tick()->set_enabled(true);
+  ValidateScenario(s, nullptr);
+  return s;
+}
+
+void ScriptedBatchActions(WorldBatch& batch, std::vector<float>& actions) {
+  const int n = batch.agents_per_world();
+  for (int w = 0; w < batch.num_worlds(); ++w)
+    ScriptedActions(batch.world(w), std::span<float>(actions).subspan(3 * n * w, 3 * n));
+}
+
+TEST(WorldBatch, ObservationsAreEachWorldsRowsInOrder) {
+  WorldBatch batch(Busy(900), 3, 7);
+  ASSERT_EQ(batch.total_agents(), 36);
+  std::vector<float> actions(3 * batch.total_agents(), 0.3f), obs(12 * batch.obs_size());
+  for (int i = 0; i < 5; ++i) batch.Step(actions);
+  for (int w = 0; w < 3; ++w) {
+    batch.world(w).Observe(obs);
+    for (size_t k = 0; k < obs.size(); ++k)
+      ASSERT_EQ(obs[k], batch.observations()[w * obs.size() + k]) << "world " << w;
+  }
+  // Worlds are seeded differently.
+  EXPECT_NE(batch.world(0).agent_positions()[0], batch.world(1).agent_positions()[0]);
+}
+
+TEST(WorldBatch, ResetsAWorldWhenItsEpisodeEnds) {
+  WorldBatch batch(Busy(20), 2, 1);
+  std::vector<float> actions(3 * batch.total_agents(), 0.0f);
+  for (int i = 0; i < 19; ++i) {
+    batch.Step(actions);
+    ASSERT_EQ(batch.dones()[0], 0);
+  }
+  batch.Step(actions);
+  EXPECT_EQ(batch.dones()[0], 1);
+  EXPECT_EQ(batch.dones()[1], 1);
+  EXPECT_EQ(batch.world(0).step(), 0);
+  batch.Step(actions);
+  EXPECT_EQ(batch.dones()[0], 0);
+  EXPECT_EQ(batch.world(0).step(), 1);
+}
+
+TEST(WorldBatch, StepLoopDoesNotAllocate) {
+  WorldBatch batch(Busy(100000), 2, 3);
+  std::vector<float> actions(3 * batch.total_agents());
+  for (int i = 0; i < 300; ++i) {  // warm-up: buffers reach their working size
+    ScriptedBatchActions(batch, actions);
+    batch.Step(actions);
+  }
+  allocations = 0;
+  counting = true;
+  for (int i = 0; i < 600; ++i) {
+    ScriptedBatchActions(batch, actions);
+    batch.Step(actions);
+  }
+  counting = false;
+  EXPECT_EQ(allocations.load(), 0);
+  for (float r : batch.rewards()) ASSERT_TRUE(std::isfinite(r));
+}
+
+}  // namespace
+}  // namespace swarm

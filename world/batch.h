@@ -1,0 +1,43 @@
+// Every world of a process stepped as one batch: one contiguous observation matrix
+// (total agents x obs_size), one reward vector and one done flag per world. Worlds whose
+// episode ends are reset in place; their rows then hold the new episode's first
+// observation. Step() allocates nothing, except inside those resets (new obstacles).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "world/world.h"
+
+namespace swarm {
+
+class WorldBatch {
+ public:
+  // World w is seeded with seed + w (EnvPool's convention).
+  WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed);
+
+  int num_worlds() const { return static_cast<int>(worlds_.size()); }
+  int agents_per_world() const { return agents_; }
+  int total_agents() const { return agents_ * num_worlds(); }
+  int obs_size() const { return obs_size_; }
+
+  // `actions` holds total_agents() * 3 values, world by world, agent by agent.
+  void Step(std::span<const float> actions);
+
+  std::span<const float> observations() const { return obs_; }
+  std::span<const float> rewards() const { return rewards_; }
+  // 1 for each world whose episode ended in the last Step() (and was reset).
+  std::span<const uint8_t> dones() const { return dones_; }
+  World& world(int w) { return *worlds_[w]; }
+  const World& world(int w) const { return *worlds_[w]; }
+
+ private:
+  int agents_ = 0, obs_size_ = 0;
+  std::vector<std::unique_ptr<World>> worlds_;
+  std::vector<float> obs_, rewards_;
+  std::vector<uint8_t> dones_;
+};
+
+}  // namespace swarm
