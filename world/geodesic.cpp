@@ -1,6 +1,7 @@
 #include "world/geodesic.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 namespace swarm {
@@ -11,8 +12,17 @@ VoxelGrid::VoxelGrid(float arena, float voxel)
   Clear();
 }
 
+namespace {
+// Versions are unique across all grids, so a field never mistakes a new grid at the same
+// address for the one it searched last.
+uint64_t NextGridVersion() {
+  static std::atomic<uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
 void VoxelGrid::Clear() {
-  ++version_;
+  version_ = NextGridVersion();
   const int m = n_ + 2;
   for (int z = 0; z < m; ++z)
     for (int y = 0; y < m; ++y)
@@ -23,7 +33,7 @@ void VoxelGrid::Clear() {
 }
 
 void VoxelGrid::Block(const ShapeGeom& shape, float inflate) {
-  ++version_;
+  version_ = NextGridVersion();
   const Vec3f h = HalfExtents(shape);
   const Vec3f lo = shape.center - h - Vec3f{inflate, inflate, inflate};
   const Vec3f hi = shape.center + h + Vec3f{inflate, inflate, inflate};

@@ -16,7 +16,7 @@ struct ScriptedParams {
   // Separation starts at this multiple of D_s.
   float separation_range = 1.15f;
   float separation_gain = 1.5f;
-  float cohesion_gain = 0.5f;
+  float cohesion_gain = 1.0f;
   float avoidance_gain = 2.5f;
   // ToF hits closer than this push the drone away.
   float avoid_distance = 2.0f;

@@ -1,0 +1,1 @@
+swarm_test(text_proto_test text_proto_test.cpp swarm_common)

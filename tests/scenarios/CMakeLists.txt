@@ -1,0 +1,2 @@
+swarm_test(scenarios_test scenarios_test.cpp swarm_world)
+swarm_test(experiments_test experiments_test.cpp swarm_world)

@@ -1,0 +1,215 @@
+// Tests for world/scenario.h: a bad scenario file fails at load with file, line, field and
+// reason, both through LoadScenario and through the swarm_sim binary.
+#include "world/scenario.h"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace swarm {
+namespace {
+
+bool Contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+class ScenarioFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = std::filesystem::temp_directory_path() /
+           (std::string("scenario_test_") + info->name() + "_" + std::to_string(getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  std::string Write(const std::string& name, const std::string& text) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path) << text;
+    return path;
+  }
+
+  // what() of the ConfigError LoadScenario throws for `text`.
+  std::string LoadError(const std::string& name, const std::string& text) {
+    const std::string path = Write(name, text);
+    try {
+      LoadScenario(path);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    ADD_FAILURE() << "no ConfigError for " << name << ":\n" << text;
+    return "";
+  }
+
+  std::filesystem::path dir_;
+};
+
+// A bad file, the line its error must point at, the field path and a word of the reason.
+struct BadFile {
+  const char* name;
+  const char* text;
+  int line;
+  const char* field;
+  const char* reason;
+};
+
+const BadFile kBadFiles[] = {
+    {"unknown_field.pbtxt",
+     "arena_size: 10\n"
+     "agents {\n"
+     "  count: 3\n"
+     "  radios: 0.5\n"  // line 4
+     "}\n",
+     4, "radios", "no field named"},
+    {"negative_radius.pbtxt",
+     "arena_size: 10\n"
+     "agents {\n"
+     "  count: 3\n"
+     "  radius: -0.5\n"  // line 4
+     "}\n",
+     4, "agents.radius", "must be > 0"},
+    {"zero_size.pbtxt",
+     "arena_size: 10\n"
+     "obstacles {\n"
+     "  center { x: 5 y: 5 z: 5 }\n"
+     "  size { x: 0 y: 1 z: 1 }\n"  // line 4
+     "}\n",
+     4, "obstacles[0].size.x", "must be > 0"},
+    // 2000 drones of radius 0.5 need 2000 * 1^3 units^3; the 10-unit arena has 1000.
+    {"too_many_agents.pbtxt",
+     "name: \"crowded\"\n"
+     "arena_size: 10\n"
+     "agents {\n"
+     "  radius: 0.5\n"
+     "  count: 2000\n"  // line 5
+     "}\n",
+     5, "agents.count", "free space"},
+    // Box [8, 12]^3; the target at (10, 11, 10) is inside it.
+    {"target_in_obstacle.pbtxt",
+     "arena_size: 20\n"
+     "obstacles { center { x: 10 y: 10 z: 10 } size { x: 4 y: 4 z: 4 } }\n"
+     "targets {\n"
+     "  count: 1\n"
+     "  placed { position { x: 10 y: 11 z: 10 } }\n"  // line 5
+     "}\n",
+     5, "targets.placed[0].position", "inside obstacles[0]"},
+    {"comm_radius.pbtxt",
+     "arena_size: 20\n"
+     "sensing {\n"
+     "  safe_distance: 3\n"
+     "  comm_radius: 3\n"  // line 4
+     "}\n",
+     4, "sensing.comm_radius", "must exceed"},
+};
+
+TEST_F(ScenarioFileTest, BadFilesFailWithFileLineFieldAndReason) {
+  for (const BadFile& bad : kBadFiles) {
+    SCOPED_TRACE(bad.name);
+    const std::string what = LoadError(bad.name, bad.text);
+    const std::string path = (dir_ / bad.name).string();
+    // "FILE:LINE:" then the field and the reason.
+    EXPECT_PRED2(Contains, what, path + ":" + std::to_string(bad.line) + ":");
+    EXPECT_PRED2(Contains, what, bad.field);
+    EXPECT_PRED2(Contains, what, bad.reason);
+  }
+}
+
+TEST_F(ScenarioFileTest, FieldErrorsReadFileLinePathReason) {
+  // The validation errors follow "FILE:LINE: PATH: REASON" exactly up to the reason.
+  const std::string what = LoadError("r.pbtxt", kBadFiles[1].text);
+  EXPECT_EQ(what.rfind((dir_ / "r.pbtxt").string() + ":4: agents.radius: must be > 0", 0), 0u)
+      << what;
+}
+
+TEST_F(ScenarioFileTest, GoodFileLoadsWithDefaults) {
+  const std::string path =
+      Write("good.pbtxt",
+            "name: \"good\"\n"
+            "arena_size: 20\n"
+            "agents { count: 5 }\n"
+            "obstacles { center { x: 10 y: 10 z: 10 } size { x: 2 y: 2 z: 2 } }\n"
+            "targets { count: 2 placed { position { x: 3 y: 3 z: 3 } } }\n");
+  const Scenario s = LoadScenario(path);
+  EXPECT_EQ(s.name(), "good");
+  EXPECT_EQ(s.agents().count(), 5);
+  EXPECT_FLOAT_EQ(s.agents().radius(), 0.5f);        // default
+  EXPECT_FLOAT_EQ(s.sensing().comm_radius(), 9.0f);  // Table 4
+  EXPECT_EQ(s.sensing().histogram_bins(), 32);       // Table 4
+  EXPECT_EQ(s.targets().placed_size(), 1);
+  EXPECT_FLOAT_EQ(EffectiveVoxelSize(s), 0.4f);            // 20 / 50
+  EXPECT_EQ(ObservationSize(s), 3 + 1 + 3 * 32 + 18 + 3);  // 121
+}
+
+TEST_F(ScenarioFileTest, MissingFileNamesIt) {
+  const std::string path = (dir_ / "nope.pbtxt").string();
+  try {
+    LoadScenario(path);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_PRED2(Contains, std::string(e.what()), path);
+  }
+}
+
+TEST(ValidateScenarioTest, WithoutFileNamesFieldAndReason) {
+  Scenario s;
+  s.mutable_agents()->set_radius(-1);
+  try {
+    ValidateScenario(s, nullptr);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(), "scenario: agents.radius: must be > 0 (got -1)");
+  }
+  Scenario ok;
+  EXPECT_NO_THROW(ValidateScenario(ok, nullptr));
+  // More placed targets than targets.count.
+  Scenario placed;
+  placed.mutable_targets()->set_count(1);
+  placed.mutable_targets()->add_placed();
+  placed.mutable_targets()->add_placed();
+  EXPECT_THROW(ValidateScenario(placed, nullptr), ConfigError);
+}
+
+// Runs a shell command, returns its exit status and its stdout and stderr together.
+int RunCommand(const std::string& command, std::string* output) {
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return -1;
+  char buffer[4096];
+  output->clear();
+  size_t got;
+  while ((got = fread(buffer, 1, sizeof buffer, pipe)) > 0) output->append(buffer, got);
+  const int status = pclose(pipe);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+const std::string kSim = SWARM_BINARY_DIR "/tools/swarm_sim";
+
+TEST_F(ScenarioFileTest, SwarmSimRejectsBadFilesNamingTheField) {
+  for (const BadFile& bad : kBadFiles) {
+    SCOPED_TRACE(bad.name);
+    const std::string path = Write(bad.name, bad.text);
+    std::string out;
+    const int status = RunCommand(kSim + " --scenario '" + path + "' --quiet", &out);
+    EXPECT_NE(status, 0) << out;
+    EXPECT_NE(status, -1) << out;  // exited, not killed
+    EXPECT_PRED2(Contains, out, bad.field);
+    EXPECT_PRED2(Contains, out, path + ":" + std::to_string(bad.line) + ":");
+  }
+}
+
+TEST(SwarmSimTest, HelpExitsZeroAndUnknownOptionTwo) {
+  std::string out;
+  EXPECT_EQ(RunCommand(kSim + " --help", &out), 0) << out;
+  EXPECT_PRED2(Contains, out, "usage: swarm_sim");
+  EXPECT_EQ(RunCommand(kSim + " --no-such-option", &out), 2) << out;
+  EXPECT_PRED2(Contains, out, "--no-such-option");
+  EXPECT_EQ(RunCommand(kSim, &out), 2) << out;  // --scenario is required
+  EXPECT_PRED2(Contains, out, "--scenario");
+}
+
+}  // namespace
+}  // namespace swarm
