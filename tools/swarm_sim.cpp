@@ -1,5 +1,7 @@
 // swarm_sim: runs episodes of a scenario with a controller, prints progress, and writes
 // per-episode metrics (JSON) and optionally a replay (protobuf).
+#include <unistd.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -142,6 +144,9 @@ int main(int argc, char** argv) {
   swarm::Replay replay;
   if (!opt.replay.empty()) *replay.mutable_scenario() = scenario;
   std::vector<swarm::EpisodeResult> results;
+  // On a terminal the progress line rewrites itself; in a log each report is a line.
+  const bool tty = isatty(2);
+  const char* end_line = tty ? "   " : "\n";
   const auto start = std::chrono::steady_clock::now();
   int64_t total_steps = 0;
   const int64_t all_steps = static_cast<int64_t>(opt.episodes) * scenario.episode_steps();
@@ -168,15 +173,16 @@ int main(int argc, char** argv) {
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         const double rate = total_steps / std::max(secs, 1e-9);
         std::fprintf(stderr,
-                     "\repisode %d/%d  step %d/%d  %.0f steps/s (%.0f agent-steps/s)  "
-                     "surround %.2f  components %d  ETA %.0fs   ",
-                     e + 1, opt.episodes, world.step(), scenario.episode_steps(), rate, rate * n,
-                     swarm::SurroundFraction(world), world.num_components(),
-                     (all_steps - total_steps) / std::max(rate, 1e-9));
+                     "%sepisode %d/%d  step %d/%d  %.0f steps/s (%.0f agent-steps/s)  "
+                     "surround %.2f  components %d  ETA %.0fs%s",
+                     tty ? "\r" : "", e + 1, opt.episodes, world.step(), scenario.episode_steps(),
+                     rate, rate * n, swarm::SurroundFraction(world), world.num_components(),
+                     (all_steps - total_steps) / std::max(rate, 1e-9), end_line);
       }
     }
     results.push_back(metrics.Finish(world));
-    if (!opt.quiet) std::fprintf(stderr, "\n%s\n", results.back().ToJson().c_str());
+    if (!opt.quiet)
+      std::fprintf(stderr, "%s%s\n", tty ? "\n" : "", results.back().ToJson().c_str());
   }
   if (!opt.quiet) {
     const double secs =
