@@ -2,3 +2,11 @@
 add_library(swarm_common STATIC text_proto.cpp)
 target_include_directories(swarm_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(swarm_common PUBLIC swarm_idl protobuf::libprotobuf)
+
+# Networks and optimisers (common/nn): dense, MLP, LSTM, Gaussian heads, Adam.
+add_library(swarm_nn STATIC nn/adam.cpp nn/dense.cpp nn/gaussian.cpp nn/gemm.cpp nn/init.cpp
+                            nn/lstm.cpp nn/mlp.cpp nn/parameters.cpp nn/schedule.cpp)
+target_link_libraries(swarm_nn PUBLIC swarm_common Eigen3::Eigen)
+# GCC 12 warns falsely inside Eigen's AVX-512 intrinsics (maybe-uninitialized).
+target_compile_options(swarm_nn PUBLIC -Wno-maybe-uninitialized)
+

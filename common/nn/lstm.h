@@ -1,0 +1,59 @@
+// A single-layer LSTM (Hochreiter & Schmidhuber 1997, with forget gate) over a batch of
+// sequences, trained with truncated back-propagation through time.
+#pragma once
+
+#include "common/nn/parameters.h"
+#include "common/nn/tensor.h"
+#include "common/rng.h"
+
+namespace swarm::nn {
+
+class Lstm {
+ public:
+  // Gate rows are stacked [input; forget; cell; output] (PyTorch's order), each hidden rows.
+  // Each gate's block of wx and wh is orthogonal (gain 1); the bias is 0 except the forget
+  // gate's, which is 1 so that memory is kept at the start of training.
+  Lstm(int in, int hidden, Rng* rng);
+
+  Tensor wx;    // 4*hidden x in
+  Tensor wh;    // 4*hidden x hidden
+  Tensor bias;  // 4*hidden x 1
+
+  // xs: in x (steps*B), time-major (columns [t*B, (t+1)*B) are step t); h0, c0: hidden x B.
+  // Writes hs: hidden x (steps*B), h_t in step t's columns. Caches what Backward needs.
+  void Forward(const Matrix& xs, int steps, const Matrix& h0, const Matrix& c0, Matrix* hs);
+  // For the last Forward and dL/dhs: adds the parameter gradients and writes dL/dxs unless
+  // dxs is nullptr. The sequence is the truncation window: nothing flows into h0 or c0.
+  void Backward(const Matrix& dhs, Matrix* dxs = nullptr);
+  // One inference step for x of in x B: h and c (hidden x B) are updated in place. No heap
+  // allocation while the batch size stays the same.
+  void Step(const Matrix& x, Matrix* h, Matrix* c);
+
+  void Register(ParameterSet* params);
+  int in() const { return static_cast<int>(wx.value.cols()); }
+  int hidden() const { return static_cast<int>(wh.value.cols()); }
+
+ private:
+  // gates (4H x B, pre-activation) -> activated gates; c updated, h = o * tanh(c).
+  void Cell(Eigen::Ref<Matrix> gates, const Eigen::Ref<const Matrix>& c_prev, Eigen::Ref<Matrix> c,
+            Eigen::Ref<Matrix> tanh_c, Eigen::Ref<Matrix> h) const;
+
+  int steps_ = 0;
+  Eigen::Index batch_ = 0;
+  // Forward's cache, reused from call to call.
+  Matrix xs_;      // in x TB
+  Matrix h_prev_;  // hidden x TB: h_{t-1} in step t's columns (h0 for t = 0)
+  Matrix c0_;      // hidden x B
+  Matrix gates_;   // 4H x TB, after their nonlinearities
+  Matrix c_;       // hidden x TB
+  Matrix tanh_c_;  // hidden x TB
+  // Backward's buffers.
+  Matrix dgates_;  // 4H x TB, pre-activation
+  Matrix dh_;      // hidden x B
+  Matrix dc_;      // hidden x B
+  // Step's buffers.
+  Matrix step_gates_;  // 4H x B
+  Matrix step_tanh_c_;
+};
+
+}  // namespace swarm::nn
