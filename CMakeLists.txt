@@ -35,6 +35,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(world)
+add_subdirectory(actor)
+add_subdirectory(learner)
 add_subdirectory(tools)
 
 enable_testing()

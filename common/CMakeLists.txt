@@ -10,3 +10,6 @@ target_link_libraries(swarm_nn PUBLIC swarm_common Eigen3::Eigen)
 # GCC 12 warns falsely inside Eigen's AVX-512 intrinsics (maybe-uninitialized).
 target_compile_options(swarm_nn PUBLIC -Wno-maybe-uninitialized)
 
+# The Gaussian policy as actors and the learner run it.
+add_library(swarm_policy STATIC policy.cpp)
+target_link_libraries(swarm_policy PUBLIC swarm_nn)

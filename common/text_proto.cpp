@@ -70,6 +70,8 @@ int TextProtoFile::LineOf(const std::string& path) const {
     }
     const FieldDescriptor* field = type->FindFieldByName(part);
     if (field == nullptr) break;
+    // A repeated field named without an index points at its first value.
+    if (field->is_repeated() && index < 0) index = 0;
     const auto location = tree->GetLocation(field, index);
     if (location.line < 0) break;
     line = location.line + 1;

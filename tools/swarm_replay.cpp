@@ -102,7 +102,7 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
        << "]\nset yrange [0:" << arena << "]\n"
        << "plot '" << (dir / "agents.dat").string() << "' u 1:" << (view == 0 ? 2 : 3)
        << ":4 w l lw 1 lc palette, '" << (dir / "targets.dat").string()
-       << "' u 1:" << (view == 0 ? 2 : 3) << " w l lw 3 lc rgb 'black'\n";
+       << "' u 1:" << (view == 0 ? 2 : 3) << " w lp lw 3 pt 7 ps 1.5 pi 60 lc rgb 'black'\n";
   }
   gp << "unset object\nset size noratio\nset title 'communication graph'\nset xlabel 'step'\n"
      << "set ylabel 'components'\nset autoscale\nset yrange [0:*]\nplot '"

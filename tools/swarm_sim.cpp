@@ -10,7 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "common/policy.h"
 #include "idl/replay.pb.h"
+#include "learner/checkpoint.h"
+#include "learner/ppo_trainer.h"
 #include "world/metrics.h"
 #include "world/scenario.h"
 #include "world/scripted.h"
@@ -24,6 +27,9 @@ Runs episodes of a scenario and reports how the swarm did.
 
   --scenario FILE         scenario in protobuf text format (scenarios/*.pbtxt)
   --controller NAME       scripted (default)
+  --policy CHECKPOINT     run the policy of a learner checkpoint (deterministic actions)
+                          instead of the scripted controller; --scenario defaults to the
+                          checkpoint's
   --distance METRIC       geodesic | euclidean (default: the scenario's)
   --episodes N            episodes to run (default 1)
   --seed S                seed (default: the scenario's); episode i of a run uses the world
@@ -35,7 +41,7 @@ Runs episodes of a scenario and reports how the swarm did.
 )";
 
 struct Options {
-  std::string scenario, controller = "scripted", distance, metrics, replay;
+  std::string scenario, controller = "scripted", distance, metrics, replay, policy;
   int episodes = 1;
   bool has_seed = false, quiet = false;
   uint64_t seed = 0;
@@ -65,6 +71,8 @@ Options Parse(int argc, char** argv) {
       std::exit(0);
     } else if (arg == "--scenario") {
       o.scenario = value();
+    } else if (arg == "--policy") {
+      o.policy = value();
     } else if (arg == "--controller") {
       o.controller = value();
     } else if (arg == "--distance") {
@@ -84,7 +92,7 @@ Options Parse(int argc, char** argv) {
       Usage("unknown option " + arg);
     }
   }
-  if (o.scenario.empty()) Usage("--scenario is required");
+  if (o.scenario.empty() && o.policy.empty()) Usage("--scenario is required");
   if (o.controller != "scripted") Usage("unknown controller '" + o.controller + "'");
   if (!o.distance.empty() && o.distance != "geodesic" && o.distance != "euclidean")
     Usage("--distance must be geodesic or euclidean, got '" + o.distance + "'");
@@ -128,9 +136,25 @@ void RecordFrame(const swarm::World& world, swarm::ReplayEpisode* ep) {
 int main(int argc, char** argv) {
   const Options opt = Parse(argc, argv);
   swarm::Scenario scenario;
+  std::shared_ptr<swarm::PolicySnapshot> snapshot;
+  swarm::TrainConfig train_config;
   try {
-    scenario = swarm::LoadScenario(opt.scenario);
+    if (!opt.policy.empty()) {
+      const swarm::CheckpointState st = swarm::ReadCheckpoint(opt.policy);
+      snapshot = swarm::PpoTrainer::PolicyFromCheckpoint(st);
+      if (!snapshot) {
+        std::fprintf(stderr, "swarm_sim: %s: the checkpoint's weights do not match its config\n",
+                     opt.policy.c_str());
+        return 1;
+      }
+      train_config = st.config();
+      scenario = st.scenario();
+    }
+    if (!opt.scenario.empty()) scenario = swarm::LoadScenario(opt.scenario);
   } catch (const swarm::ConfigError& e) {
+    std::fprintf(stderr, "swarm_sim: %s\n", e.what());
+    return 1;
+  } catch (const swarm::CheckpointError& e) {
     std::fprintf(stderr, "swarm_sim: %s\n", e.what());
     return 1;
   }
@@ -140,6 +164,18 @@ int main(int argc, char** argv) {
 
   swarm::World world(scenario, scenario.seed());
   const int n = world.num_agents();
+  std::unique_ptr<swarm::GaussianPolicy> policy;
+  swarm::Rng policy_rng(scenario.seed());
+  if (snapshot) {
+    policy = std::make_unique<swarm::GaussianPolicy>(world.obs_size(), 3, train_config.network(),
+                                                     &policy_rng);
+    if (!policy->Load(*snapshot)) {
+      std::fprintf(stderr, "swarm_sim: %s: the policy expects other observations than %s gives\n",
+                   opt.policy.c_str(), scenario.name().c_str());
+      return 1;
+    }
+  }
+  std::vector<float> logp(n);
   std::vector<float> actions(3 * n), obs(static_cast<size_t>(n) * world.obs_size()), rewards(n);
   swarm::Replay replay;
   if (!opt.replay.empty()) *replay.mutable_scenario() = scenario;
@@ -163,7 +199,12 @@ int main(int argc, char** argv) {
     metrics.Begin(world, e);
     bool done = false;
     while (!done) {
-      swarm::ScriptedActions(world, actions);
+      if (policy) {
+        world.Observe(obs);
+        policy->Act(obs, n, &policy_rng, true, actions, logp);
+      } else {
+        swarm::ScriptedActions(world, actions);
+      }
       done = world.Step(actions, obs, rewards);
       metrics.Record(world);
       if (ep != nullptr) RecordFrame(world, ep);

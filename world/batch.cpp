@@ -1,5 +1,7 @@
 #include "world/batch.h"
 
+#include <algorithm>
+
 namespace swarm {
 
 WorldBatch::WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed) {
@@ -8,6 +10,7 @@ WorldBatch::WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed) 
   agents_ = worlds_.empty() ? 0 : worlds_[0]->num_agents();
   obs_size_ = worlds_.empty() ? 0 : worlds_[0]->obs_size();
   obs_.assign(static_cast<size_t>(total_agents()) * obs_size_, 0.0f);
+  final_obs_.assign(obs_.size(), 0.0f);
   rewards_.assign(total_agents(), 0.0f);
   dones_.assign(num_worlds, 0);
   for (int w = 0; w < num_worlds; ++w)
@@ -25,6 +28,7 @@ void WorldBatch::Step(std::span<const float> actions) {
                                  std::span<float>(rewards_).subspan(w * rows, rows));
     dones_[w] = done;
     if (done) {
+      std::copy(obs.begin(), obs.end(), final_obs_.begin() + w * rows * obs_size_);
       world.Reset();
       world.Observe(obs);
     }

@@ -30,13 +30,17 @@ class WorldBatch {
   std::span<const float> rewards() const { return rewards_; }
   // 1 for each world whose episode ended in the last Step() (and was reset).
   std::span<const uint8_t> dones() const { return dones_; }
+  // For a world whose episode ended in the last Step(): its agents' last observations
+  // before the reset (same layout as observations(); other worlds' rows are stale). Episodes
+  // end only at the time limit, so learners bootstrap from these.
+  std::span<const float> final_observations() const { return final_obs_; }
   World& world(int w) { return *worlds_[w]; }
   const World& world(int w) const { return *worlds_[w]; }
 
  private:
   int agents_ = 0, obs_size_ = 0;
   std::vector<std::unique_ptr<World>> worlds_;
-  std::vector<float> obs_, rewards_;
+  std::vector<float> obs_, final_obs_, rewards_;
   std::vector<uint8_t> dones_;
 };
 

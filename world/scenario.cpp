@@ -132,6 +132,16 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
     c.Fail("targets.count", "is " + std::to_string(t.count()) + " but " +
                                 std::to_string(t.placed_size()) + " targets are placed");
   c.CheckMotion("targets.motion", t.motion(), arena);
+  if (t.has_spawn_box()) {
+    c.Inside("targets.spawn_box.min", t.spawn_box().min(), arena);
+    c.Inside("targets.spawn_box.max", t.spawn_box().max(), arena);
+    for (const char* k : {"x", "y", "z"}) {
+      const int i = k[0] - 'x';
+      if (ToVec(t.spawn_box().min())[i] > ToVec(t.spawn_box().max())[i])
+        c.Fail(std::string("targets.spawn_box.max.") + k,
+               std::string("must be >= spawn_box.min.") + k);
+    }
+  }
   if (t.random_tick().enabled()) {
     c.Positive("targets.random_tick.period", t.random_tick().period());
     c.InRange("targets.random_tick.threshold", t.random_tick().threshold(), 0, 1);

@@ -39,9 +39,11 @@ void HvcHistogram(std::span<const Vec3f> positions, int self, const HvcParams& p
   }
 }
 
-float OrganisationReward(std::span<const Vec3f> positions, int self, const RewardParams& p) {
-  if (positions.size() < 2) return 0.0f;
+float OrganisationReward(std::span<const Vec3f> positions, int self, const RewardParams& p,
+                         const Vec3f* target) {
   const Vec3f me = positions[self];
+  if (target != nullptr && Distance(*target, me) < p.safe_distance) return -1.0f;
+  if (positions.size() < 2) return 0.0f;
   float sum = 0;
   int neighbours = 0;
   for (int x = 0; x < static_cast<int>(positions.size()); ++x) {

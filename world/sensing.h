@@ -46,9 +46,12 @@ inline float NavigationReward(float b, const RewardParams& p) {
 }
 
 // Eq. 6: organisation reward of agent `self`. -1 when a neighbour is closer than D_s or
-// no agent is within D_c; otherwise the mean over neighbours within D_c of
-// (1 - sigma((b - D_s) / D_c)) / 3. 0 for a lone agent in its world.
-float OrganisationReward(std::span<const Vec3f> positions, int self, const RewardParams& p);
+// no agent is within D_c, and, when `target` is given, when the agent is closer than D_s to
+// its target (drones surround a target, they do not sit on it); otherwise the mean over
+// neighbours within D_c of (1 - sigma((b - D_s) / D_c)) / 3. 0 for a lone agent in its world
+// (-1 there too if it is too close to its target).
+float OrganisationReward(std::span<const Vec3f> positions, int self, const RewardParams& p,
+                         const Vec3f* target = nullptr);
 
 // Eq. 7: safety reward from the J ToF readings.
 inline float SafetyReward(std::span<const float> tof) {

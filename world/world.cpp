@@ -80,6 +80,12 @@ World::World(const Scenario& scenario, uint64_t seed)
     spawn_lo_ = {0, 0, 0};
     spawn_hi_ = {arena_, arena_, arena_};
   }
+  target_lo_ = {0, 0, 0};
+  target_hi_ = {arena_, arena_, arena_};
+  if (scenario.targets().has_spawn_box()) {
+    target_lo_ = ToVec(scenario.targets().spawn_box().min());
+    target_hi_ = ToVec(scenario.targets().spawn_box().max());
+  }
   grid_ = VoxelGrid(arena_, EffectiveVoxelSize(scenario));
   cost_grid_ = VoxelGrid(arena_, 2 * EffectiveVoxelSize(scenario));
 
@@ -238,7 +244,7 @@ void World::PlaceTargets() {
     if (placed && t.placed(i).has_position())
       p = ToVec(t.placed(i).position());
     else
-      p = RandomFreePosition({0, 0, 0}, {arena_, arena_, arena_}, radius_ + 0.5f, false, -1);
+      p = RandomFreePosition(target_lo_, target_hi_, radius_ + 0.5f, false, -1);
     Mover m{motion, p, Normalized(ToVec(motion.axis())), p};
     if (Norm(m.axis) == 0) m.axis = {1, 0, 0};
     target_movers_.push_back(m);
@@ -351,7 +357,7 @@ void World::MoveTargetsAndObstacles() {
     // draw exceeds the threshold.
     if (tick.enabled() && step_ > 0 && step_ % tick.period() == 0 &&
         rng_.Uniform() > tick.threshold()) {
-      p = RandomFreePosition(lo, hi, radius_ + 0.5f, false, -1);
+      p = RandomFreePosition(target_lo_, target_hi_, radius_ + 0.5f, false, -1);
       target_movers_[i].start = p;
       target_movers_[i].goal = p;
     }
@@ -494,7 +500,8 @@ void World::ComputeRewards() {
   const RewardParams rp{dc_, ds_};
   for (int a = 0; a < num_agents_; ++a) {
     terms_.navigation[a] = NavigationReward(target_dist_[a], rp);
-    terms_.organisation[a] = OrganisationReward(agent_pos_, a, rp);
+    terms_.organisation[a] = OrganisationReward(
+        agent_pos_, a, rp, w.target_safe_distance() ? &target_pos_[agent_target_[a]] : nullptr);
     terms_.safety[a] = SafetyReward(
         std::span<const float>(tof_).subspan(static_cast<size_t>(a) * tof_count_, tof_count_));
     terms_.swarm[a] = w.navigation_weight() * terms_.navigation[a] +

@@ -180,3 +180,23 @@ TEST(MultiSwarmRewardTest, Eq9MeanOfSwarmMeans) {
 
 }  // namespace
 }  // namespace swarm
+
+namespace swarm {
+namespace {
+
+// An agent 2 from its target (D_s = 3) is too close to it: -1, whatever its neighbours; at
+// 4 from it the neighbour term applies: neighbour at 6, (1 - sigma(3 / 9)) / 3 = 0.25.
+TEST(OrganisationRewardTest, TooCloseToTheTargetIsMinusOne) {
+  const RewardParams p{9, 3};
+  const std::vector<Vec3f> positions = {{0, 0, 0}, {6, 0, 0}};
+  const Vec3f near_target{2, 0, 0}, far_target{-4, 0, 0};
+  EXPECT_EQ(OrganisationReward(positions, 0, p, &near_target), -1.0f);
+  EXPECT_NEAR(OrganisationReward(positions, 0, p, &far_target), 0.25f, 1e-6);
+  EXPECT_NEAR(OrganisationReward(positions, 0, p), 0.25f, 1e-6);
+  const std::vector<Vec3f> alone = {{0, 0, 0}};
+  EXPECT_EQ(OrganisationReward(alone, 0, p, &near_target), -1.0f);
+  EXPECT_EQ(OrganisationReward(alone, 0, p, &far_target), 0.0f);
+}
+
+}  // namespace
+}  // namespace swarm

@@ -1,0 +1,59 @@
+// Running mean and variance per feature (Welford, with Chan's merge for batches): the
+// observation normaliser whose statistics travel with the policy weights.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+#include <vector>
+
+namespace swarm {
+
+class RunningStats {
+ public:
+  explicit RunningStats(int size = 0) : mean_(size, 0.0), m2_(size, 0.0) {}
+
+  int size() const { return static_cast<int>(mean_.size()); }
+  double count() const { return count_; }
+  const std::vector<double>& mean() const { return mean_; }
+  const std::vector<double>& m2() const { return m2_; }
+  void Set(double count, std::vector<double> mean, std::vector<double> m2) {
+    count_ = count, mean_ = std::move(mean), m2_ = std::move(m2);
+  }
+
+  // Adds `rows` samples stored row after row (each `size()` floats).
+  void Add(std::span<const float> samples, int rows) {
+    const int n = size();
+    for (int r = 0; r < rows; ++r) {
+      count_ += 1;
+      const float* x = &samples[static_cast<size_t>(r) * n];
+      for (int k = 0; k < n; ++k) {
+        const double d = x[k] - mean_[k];
+        mean_[k] += d / count_;
+        m2_[k] += d * (x[k] - mean_[k]);
+      }
+    }
+  }
+
+  double Variance(int k) const { return count_ > 1 ? m2_[k] / count_ : 1.0; }
+
+  // Writes (x - mean) / sqrt(var + 1e-8), clipped to [-clip, clip], for each of `rows` rows.
+  void Normalize(std::span<const float> in, int rows, std::span<float> out,
+                 float clip = 10.0f) const {
+    const int n = size();
+    for (int k = 0; k < n; ++k) {
+      const float m = static_cast<float>(mean_[k]);
+      const float inv = static_cast<float>(1.0 / std::sqrt(Variance(k) + 1e-8));
+      for (int r = 0; r < rows; ++r) {
+        const size_t i = static_cast<size_t>(r) * n + k;
+        out[i] = std::clamp((in[i] - m) * inv, -clip, clip);
+      }
+    }
+  }
+
+ private:
+  double count_ = 0;
+  std::vector<double> mean_, m2_;
+};
+
+}  // namespace swarm

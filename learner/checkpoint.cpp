@@ -1,0 +1,93 @@
+#include "learner/checkpoint.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+namespace swarm {
+namespace {
+
+constexpr const char* kFormat = "swarm-checkpoint";
+constexpr int kVersion = 1;
+
+uint64_t Fnv1a64(const std::string& bytes) {
+  uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : bytes) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
+std::vector<std::filesystem::path> Checkpoints(const std::string& dir) {
+  std::vector<std::filesystem::path> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("ckpt-", 0) == 0 && e.path().extension() == ".pb") out.push_back(e.path());
+  }
+  std::sort(out.begin(), out.end());  // zero-padded numbers sort in order
+  return out;
+}
+
+}  // namespace
+
+std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state, int keep) {
+  CheckpointFile file;
+  file.set_format(kFormat);
+  file.set_version(kVersion);
+  state.SerializeToString(file.mutable_state());
+  file.set_fnv1a64(Fnv1a64(file.state()));
+  const std::string bytes = file.SerializeAsString();
+  char name[64];
+  std::snprintf(name, sizeof(name), "ckpt-%09lld.pb", static_cast<long long>(state.updates()));
+  const std::string path = (std::filesystem::path(dir) / name).string();
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) throw CheckpointError(tmp + ": cannot create the checkpoint file");
+  size_t written = 0;
+  while (written < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+    if (n <= 0) {
+      ::close(fd);
+      throw CheckpointError(tmp + ": write failed");
+    }
+    written += n;
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) throw CheckpointError(tmp + ": fsync failed");
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw CheckpointError(path + ": rename failed");
+  auto all = Checkpoints(dir);
+  for (size_t i = 0; i + keep < all.size(); ++i) std::filesystem::remove(all[i]);
+  return path;
+}
+
+CheckpointState ReadCheckpoint(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CheckpointError(path + ": cannot open the checkpoint");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  CheckpointFile file;
+  if (!file.ParseFromString(ss.str()) || !file.has_format())
+    throw CheckpointError(path + ": not a swarm checkpoint (or truncated)");
+  if (file.format() != kFormat)
+    throw CheckpointError(path + ": not a swarm checkpoint (format '" + file.format() + "')");
+  if (file.version() != kVersion)
+    throw CheckpointError(path + ": checkpoint version " + std::to_string(file.version()) +
+                          " is not supported (this build reads " + std::to_string(kVersion) + ")");
+  if (!file.has_fnv1a64() || Fnv1a64(file.state()) != file.fnv1a64())
+    throw CheckpointError(path + ": checkpoint is truncated or corrupt (checksum mismatch)");
+  CheckpointState state;
+  if (!state.ParseFromString(file.state()))
+    throw CheckpointError(path + ": checkpoint state does not parse");
+  return state;
+}
+
+std::string LatestCheckpoint(const std::string& dir) {
+  const auto all = Checkpoints(dir);
+  return all.empty() ? "" : all.back().string();
+}
+
+}  // namespace swarm

@@ -1,0 +1,27 @@
+// Checkpoint files: written atomically (temporary file, fsync, rename), the last K kept,
+// and refused with a clear message when truncated, corrupt or not ours.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "idl/checkpoint.pb.h"
+
+namespace swarm {
+
+class CheckpointError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Writes DIR/ckpt-UPDATES.pb (UPDATES zero-padded) and deletes all but the newest `keep`.
+// Returns the path. Throws CheckpointError on I/O errors.
+std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state, int keep);
+
+// Reads and verifies a checkpoint. Throws CheckpointError naming the file and the problem.
+CheckpointState ReadCheckpoint(const std::string& path);
+
+// The newest checkpoint in `dir`, or "" when there is none.
+std::string LatestCheckpoint(const std::string& dir);
+
+}  // namespace swarm

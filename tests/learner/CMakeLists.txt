@@ -1,0 +1,7 @@
+swarm_test(gae_test gae_test.cpp swarm_learner_lib)
+swarm_test(ppo_test ppo_test.cpp swarm_learner_lib)
+swarm_test(checkpoint_test checkpoint_test.cpp swarm_learner_lib)
+swarm_test(config_test config_test.cpp swarm_learner_lib)
+swarm_test(ppo_trainer_test ppo_trainer_test.cpp swarm_learner_lib swarm_actor)
+swarm_test(learning_test learning_test.cpp swarm_local)
+swarm_test(sac_test sac_test.cpp swarm_learner_lib)

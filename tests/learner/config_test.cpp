@@ -1,0 +1,80 @@
+#include "learner/config.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace swarm {
+namespace {
+
+std::string Write(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / name;
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+std::string ErrorOf(const std::string& path) {
+  try {
+    LoadTrainConfig(path);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(TrainConfig, ShippedConfigsLoadWithThePapersValues) {
+  const std::string dir = std::string(SWARM_SOURCE_DIR) + "/configs/";
+  const TrainConfig ppo = LoadTrainConfig(dir + "ppo.pbtxt");
+  EXPECT_EQ(ppo.algorithm(), PPO);
+  EXPECT_EQ(ppo.batch_size(), 1024);  // Table 5
+  EXPECT_EQ(ppo.buffer_size(), 10240);
+  EXPECT_FLOAT_EQ(ppo.learning_rate(), 0.0007f);
+  EXPECT_FLOAT_EQ(ppo.ppo().entropy_coef(), 0.007f);
+  EXPECT_FLOAT_EQ(ppo.ppo().clip(), 0.3f);
+  EXPECT_FLOAT_EQ(ppo.ppo().lambda(), 0.96f);
+  EXPECT_EQ(ppo.ppo().epochs(), 2);
+  EXPECT_EQ(ppo.network().hidden_size(), 2);
+  const TrainConfig sac = LoadTrainConfig(dir + "sac.pbtxt");
+  EXPECT_EQ(sac.batch_size(), 256);  // Table 6
+  EXPECT_FLOAT_EQ(sac.sac().tau(), 0.005f);
+  EXPECT_FLOAT_EQ(sac.sac().init_entropy_coef(), 0.9f);
+  EXPECT_EQ(sac.sac().steps_per_update(), 3);
+  EXPECT_EQ(sac.sac().buffer_init_steps(), 12);
+  EXPECT_TRUE(sac.sac().save_replay_buffer());
+  const TrainConfig cppo = LoadTrainConfig(dir + "cppo.pbtxt");
+  EXPECT_EQ(cppo.network().hidden_size(), 3);  // Table 8
+  EXPECT_EQ(cppo.network().hidden(0), 128);
+  EXPECT_GT(cppo.network().lstm_size(), 0);
+  EXPECT_EQ(LoadTrainConfig(dir + "csac.pbtxt").network().hidden_size(), 2);
+  EXPECT_EQ(LoadTrainConfig(dir + "tppo.pbtxt").algorithm(), TPPO);
+}
+
+TEST(TrainConfig, UnknownFieldNamesLineAndField) {
+  const std::string e = ErrorOf(
+      Write("swarm_cfg_unknown.pbtxt", "network { hidden: [64, 64] }\nlearnign_rate: 0.1\n"));
+  EXPECT_NE(e.find("swarm_cfg_unknown.pbtxt:2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("learnign_rate"), std::string::npos) << e;
+}
+
+TEST(TrainConfig, OutOfRangeFieldsNameLineAndField) {
+  struct Case {
+    std::string text, field;
+    int line;
+  } cases[] = {
+      {"network { hidden: [64] }\nppo {\n  clip: 1.5\n}\n", "ppo.clip", 3},
+      {"network { hidden: [64] }\nlearning_rate: -1\n", "learning_rate", 2},
+      {"network { hidden: [64, 0] }\n", "network.hidden[1]", 1},
+      {"network { }\n", "network.hidden", 1},
+      {"network { hidden: [64] }\nbatch_size: 4096\nbuffer_size: 1024\n", "batch_size", 2},
+  };
+  for (const Case& c : cases) {
+    const std::string e = ErrorOf(Write("swarm_cfg_range.pbtxt", c.text));
+    EXPECT_NE(e.find("swarm_cfg_range.pbtxt:" + std::to_string(c.line) + ": " + c.field + ":"),
+              std::string::npos)
+        << c.text << " -> " << e;
+  }
+}
+
+}  // namespace
+}  // namespace swarm

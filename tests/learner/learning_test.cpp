@@ -1,0 +1,94 @@
+// Learning tests: each algorithm, trained in one process (learner + actor threads) on the
+// small formation scenario, must lift the mean cumulative reward well above a random
+// policy's. Thresholds come from measured runs (docs/results.md), with margin.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+#include <vector>
+
+#include "learner/config.h"
+#include "tools/local_run.h"
+#include "world/scenario.h"
+#include "world/world.h"
+
+namespace swarm {
+namespace {
+
+Scenario Small() {
+  return LoadScenario(std::string(SWARM_SOURCE_DIR) + "/scenarios/learn_formation.pbtxt");
+}
+
+// Mean per-agent episode return of uniformly random actions in [-1, 1]^3.
+double RandomPolicyReturn(const Scenario& s, int episodes) {
+  World w(s, 99);
+  Rng rng(5);
+  const int n = w.num_agents();
+  std::vector<float> a(3 * n), obs(static_cast<size_t>(n) * w.obs_size()), r(n);
+  double total = 0;
+  for (int e = 0; e < episodes; ++e) {
+    w.Reset();
+    bool done = false;
+    double sum = 0;
+    while (!done) {
+      for (float& x : a) x = static_cast<float>(rng.Uniform(-1, 1));
+      done = w.Step(a, obs, r);
+      sum += std::accumulate(r.begin(), r.end(), 0.0) / n;
+    }
+    total += sum;
+  }
+  return total / episodes;
+}
+
+double LastMcr(const LocalRunResult& r, int last) {
+  double sum = 0;
+  int count = 0;
+  for (int i = static_cast<int>(r.mcr.size()) - 1; i >= 0 && count < last; --i)
+    if (std::isfinite(r.mcr[i])) sum += r.mcr[i], ++count;
+  return count ? sum / count : std::nan("");
+}
+
+LocalRunResult Train(const std::string& config_file, int64_t steps) {
+  TrainConfig c = LoadTrainConfig(std::string(SWARM_SOURCE_DIR) + "/configs/" + config_file);
+  c.set_envs_per_actor(4);
+  c.set_buffer_size(6 * 4 * 2 * 64);  // 2 actors x 4 worlds x 6 agents x 64 steps
+  c.set_batch_size(512);
+  c.set_time_horizon(64);
+  c.set_learning_rate(0.003f);
+  c.set_synchronous(true);  // reproducible: the same data and updates on every run
+  c.mutable_ppo()->set_epochs(4);
+  c.mutable_ppo()->set_lambda(0.95f);
+  LocalRunOptions o;
+  o.actors = 2;
+  o.steps = steps;
+  o.quiet = true;
+  return TrainLocal(c, Small(), o);
+}
+
+// Synchronous runs are reproducible. Measured (docs/results.md): random 254.2; after 1.5M
+// agent-steps PPO 287.1 and TPPO 303.1 (asynchronous runs: PPO 296-300, TPPO 284-286).
+// The bar is random + 25, about 10%.
+constexpr double kMargin = 25.0;
+
+TEST(Learning, PpoBeatsRandom) {
+  const double random = RandomPolicyReturn(Small(), 10);
+  const LocalRunResult r = Train("ppo.pbtxt", 1500000);
+  ASSERT_TRUE(r.ok) << r.error;
+  const double learned = LastMcr(r, 5);
+  std::printf("PPO: random %.1f, learned %.1f after %lld steps\n", random, learned,
+              static_cast<long long>(r.steps));
+  EXPECT_GT(learned, random + kMargin);
+}
+
+TEST(Learning, TppoBeatsRandom) {
+  const double random = RandomPolicyReturn(Small(), 10);
+  const LocalRunResult r = Train("tppo.pbtxt", 1500000);
+  ASSERT_TRUE(r.ok) << r.error;
+  const double learned = LastMcr(r, 5);
+  std::printf("TPPO: random %.1f, learned %.1f after %lld steps\n", random, learned,
+              static_cast<long long>(r.steps));
+  EXPECT_GT(learned, random + kMargin);
+}
+
+}  // namespace
+}  // namespace swarm

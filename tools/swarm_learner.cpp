@@ -1,0 +1,149 @@
+// swarm_learner: trains a policy with PPO or TPPO. Actors run as threads in this process
+// (--local-actors N) and reach the learner through the in-process transport; the DDS
+// transport and separate actor processes come with issue 4.
+#include <google/protobuf/text_format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "learner/config.h"
+#include "tools/local_run.h"
+#include "world/scenario.h"
+
+namespace {
+
+constexpr const char* kUsage =
+    R"(usage: swarm_learner --config FILE --scenario FILE --run-dir DIR [options]
+
+Trains a shared policy for all agents with PPO or TPPO (configs/*.pbtxt), the actors
+running as threads of this process.
+
+  --config FILE       training config (protobuf text format, configs/*.pbtxt)
+  --scenario FILE     scenario (scenarios/*.pbtxt)
+  --run-dir DIR       where metrics.csv, curves.png and checkpoints go
+  --local-actors N    actor threads (default 2), each with the config's envs_per_actor worlds
+  --steps T           stop after T agent-steps (default: the config's total_steps)
+  --resume            continue from the newest checkpoint in the run directory
+  --seed S            seed (default: the config's)
+  --quiet             no progress lines
+  --help              this text
+)";
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+
+[[noreturn]] void Usage(const std::string& error) {
+  std::fprintf(stderr, "swarm_learner: %s\n\n%s", error.c_str(), kUsage);
+  std::exit(2);
+}
+
+struct Options {
+  std::string config, scenario, run_dir;
+  int actors = 2;
+  int64_t steps = -1;
+  bool resume = false, quiet = false, has_seed = false;
+  uint64_t seed = 0;
+};
+
+Options Parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) Usage(arg + " needs a value");
+      return argv[++i];
+    };
+    auto number = [&](const std::string& v) -> long long {
+      char* end = nullptr;
+      const long long n = std::strtoll(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || n < 0) Usage(arg + ": not a non-negative integer: " + v);
+      return n;
+    };
+    if (arg == "--help" || arg == "-h") {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    } else if (arg == "--config") {
+      o.config = value();
+    } else if (arg == "--scenario") {
+      o.scenario = value();
+    } else if (arg == "--run-dir") {
+      o.run_dir = value();
+    } else if (arg == "--local-actors") {
+      o.actors = static_cast<int>(number(value()));
+    } else if (arg == "--steps") {
+      o.steps = number(value());
+    } else if (arg == "--seed") {
+      o.seed = number(value());
+      o.has_seed = true;
+    } else if (arg == "--resume") {
+      o.resume = true;
+    } else if (arg == "--quiet") {
+      o.quiet = true;
+    } else {
+      Usage("unknown option " + arg);
+    }
+  }
+  if (o.config.empty()) Usage("--config is required");
+  if (o.scenario.empty()) Usage("--scenario is required");
+  if (o.run_dir.empty()) Usage("--run-dir is required");
+  if (o.actors < 1 || o.actors > 256) Usage("--local-actors must be in [1, 256]");
+  return o;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options opt = Parse(argc, argv);
+  swarm::TrainConfig config;
+  swarm::Scenario scenario;
+  try {
+    config = swarm::LoadTrainConfig(opt.config);
+    scenario = swarm::LoadScenario(opt.scenario);
+  } catch (const swarm::ConfigError& e) {
+    std::fprintf(stderr, "swarm_learner: %s\n", e.what());
+    return 1;
+  }
+  if (config.algorithm() == swarm::SAC) {
+    std::fprintf(stderr,
+                 "swarm_learner: %s: SAC is not available in this build yet; use PPO "
+                 "or TPPO\n",
+                 opt.config.c_str());
+    return 1;
+  }
+  if (config.network().lstm_size() > 0) {
+    std::fprintf(stderr,
+                 "swarm_learner: %s: LSTM policies are not available in this build "
+                 "yet\n",
+                 opt.config.c_str());
+    return 1;
+  }
+  if (opt.has_seed) config.set_seed(opt.seed);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  swarm::LocalRunOptions run;
+  run.actors = opt.actors;
+  run.steps = opt.steps >= 0 ? opt.steps : config.total_steps();
+  run.run_dir = opt.run_dir;
+  run.resume = opt.resume;
+  run.quiet = opt.quiet;
+  run.stop = &g_stop;
+  const swarm::LocalRunResult r = swarm::TrainLocal(config, scenario, run);
+  if (!r.ok) {
+    std::fprintf(stderr, "swarm_learner: %s\n", r.error.c_str());
+    return 1;
+  }
+  return 0;
+}
