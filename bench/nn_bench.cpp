@@ -18,7 +18,8 @@
 //          Budgets: 3x128 >= 100k samples/s per epoch; its network phases >= 50% of peak.
 //
 // Single-threaded. Times are steady_clock; each figure is the best of several repetitions
-// (the 2-core machine is shared with builds; the best is the least disturbed).
+// (--reps N, default 5: 10N peak runs, 4N GEMM blocks, 2N two-epoch PPO updates), because
+// the 2-core machine is shared with builds and the best run is the least disturbed one.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -135,7 +136,7 @@ Matrix Random(Eigen::Index rows, Eigen::Index cols, Rng* rng) {
   return m;
 }
 
-// Seconds per call of f: calls in blocks of at least 20 ms, best block of reps.
+// Seconds per call of f: calls in blocks of at least 5 ms, best of 4 x reps blocks.
 template <class F>
 double TimePerCall(F&& f, int reps) {
   f();
@@ -144,11 +145,11 @@ double TimePerCall(F&& f, int reps) {
   for (;;) {
     const auto a = Clock::now();
     for (int i = 0; i < calls; ++i) f();
-    if (Seconds(a, Clock::now()) >= 0.02) break;
+    if (Seconds(a, Clock::now()) >= 0.005) break;
     calls *= 2;
   }
   double best = 1e30;
-  for (int r = 0; r < reps; ++r) {
+  for (int r = 0; r < 4 * reps; ++r) {
     const auto a = Clock::now();
     for (int i = 0; i < calls; ++i) f();
     best = std::min(best, Seconds(a, Clock::now()) / calls);
@@ -207,11 +208,12 @@ __attribute__((noinline)) float FmaChains(int64_t iterations, float seed) {
   return total;
 }
 
+// Short runs, many of them: the best is a run no other process interrupted.
 double MeasurePeak(const Options& o) {
-  const int64_t iterations = o.quick ? 2'000'000 : 20'000'000;
+  const int64_t iterations = 1'000'000;  // about 2.5 ms at 200 GFLOP/s
   volatile float sink = 0;
   double best = 1e30;
-  for (int r = 0; r < std::max(3, o.reps); ++r) {
+  for (int r = 0; r < std::max(30, 10 * o.reps); ++r) {
     const auto a = Clock::now();
     sink = sink + FmaChains(iterations, 1.0f + r);
     best = std::min(best, Seconds(a, Clock::now()));
@@ -366,7 +368,7 @@ PpoResult BenchPpo(const std::vector<int>& hidden, const Options& o) {
   minibatch(0);
   PpoResult best{{0, 0}, 0, 0, 0};
   double best_total = 1e30;
-  for (int rep = 0; rep < o.reps; ++rep) {
+  for (int rep = 0; rep < 2 * o.reps; ++rep) {
     network_seconds = 0;
     const long faults = MinorFaults();
     double epoch_seconds[2];
@@ -407,6 +409,8 @@ int main(int argc, char** argv) {
   std::printf("SIMD:      %s\n", Eigen::SimdInstructionSetsInUse());
   std::printf("threads:   1; best of %d repetitions per figure\n", o.reps);
   std::printf("loadavg:   %s at start\n", LoadAverage().c_str());
+  if (std::atof(LoadAverage().c_str()) > 1.5)
+    std::printf("warning:   the machine is busy; every figure is a best-of, but ratios may move\n");
 
   const double peak = MeasurePeak(o);
   std::printf("\nPEAK  %s: %.1f GFLOP/s\n", kPeakKernel, peak);
@@ -416,7 +420,8 @@ int main(int argc, char** argv) {
   bool gemm_ok = true, ppo_gemm_ok = true, ppo_ok = true;
   double gemm_worst = 0;
   if (run_gemm) {
-    std::printf("\nGEMM  batch %d, rates from the best of %d blocks of >= 20 ms\n", kBatch, o.reps);
+    std::printf("\nGEMM  batch %d, rates from the best of %d blocks of >= 5 ms\n", kBatch,
+                4 * o.reps);
     const double gemm128 = BenchLayer(128, 128, peak, o);
     const double gemm64 = BenchLayer(64, 64, peak, o);
     BenchLayer(128, 121, peak, o);

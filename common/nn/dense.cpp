@@ -1,20 +1,11 @@
 #include "common/nn/dense.h"
 
-#include <algorithm>
 #include <stdexcept>
 
 #include "common/nn/gemm.h"
 #include "common/nn/init.h"
 
 namespace swarm::nn {
-namespace {
-
-// Columns per dW = dy x^T product; 0: the whole batch in one product. Gemm does not fall
-// off FACTS.md's cliff either way, and bench/nn_bench measures both equally fast
-// (docs/benchmarks.md), so the batch is not split.
-constexpr Eigen::Index kWeightGradChunk = 0;
-
-}  // namespace
 
 Dense::Dense(int in, int out, Rng* rng, float gain)
     : weight(ZeroTensor(out, in)), bias(ZeroTensor(out, 1)) {
@@ -28,17 +19,12 @@ void Dense::Forward(const Matrix& x, Matrix* y) const {
 }
 
 void Dense::Backward(const Matrix& x, const Matrix& dy, Matrix* dx) {
-  const Eigen::Index batch = x.cols();
-  const Eigen::Index chunk =
-      kWeightGradChunk > 0 ? kWeightGradChunk : std::max<Eigen::Index>(batch, 1);
-  for (Eigen::Index start = 0; start < batch; start += chunk) {
-    const Eigen::Index n = std::min(chunk, batch - start);
-    Gemm(dy.middleCols(start, n), false, x.middleCols(start, n), true, /*accumulate=*/true,
-         weight.grad);
-  }
+  // The whole batch in one product: Gemm has no batch-size cliff, and chunks of 256 columns
+  // measured the same (docs/benchmarks.md).
+  Gemm(dy, false, x, true, /*accumulate=*/true, weight.grad);
   bias.grad.col(0) += dy.rowwise().sum();
   if (dx != nullptr) {
-    EnsureShape(in(), batch, dx);
+    EnsureShape(in(), x.cols(), dx);
     Gemm(weight.value, true, dy, false, /*accumulate=*/false, *dx);
   }
 }

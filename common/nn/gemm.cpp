@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 
 #if defined(__AVX512F__)
 #include <immintrin.h>
@@ -51,19 +50,23 @@ struct EigenBuffers {
   Vector b;
 };
 
+EigenBuffers& EigenThreadBuffers() {
+  static thread_local EigenBuffers buffers;
+  return buffers;
+}
+
 template <int LhsOrder, int RhsOrder>
 void EigenBlocked(const Product& p) {
   Index kc = p.k, mc = p.m, nc = p.n;
   Eigen::internal::computeProductBlockingSizes<float, float, 1>(kc, mc, nc, Index(1));
-  static thread_local EigenBuffers buffers;
+  EigenBuffers& buffers = EigenThreadBuffers();
   if (buffers.a.size() < mc * kc) buffers.a.resize(mc * kc);
   if (buffers.b.size() < kc * nc) buffers.b.resize(kc * nc);
   FixedBlocking blocking(mc, nc, kc, buffers.a.data(), buffers.b.data());
-  Eigen::internal::general_matrix_matrix_product<Index, float, LhsOrder, false, float, RhsOrder,
-                                                 false, Eigen::ColMajor, 1>::run(p.m, p.n, p.k, p.a,
-                                                                                 p.lda, p.b, p.ldb,
-                                                                                 p.c, 1, p.ldc,
-                                                                                 1.0f, blocking);
+  using Kernel =
+      Eigen::internal::general_matrix_matrix_product<Index, float, LhsOrder, false, float, RhsOrder,
+                                                     false, Eigen::ColMajor, 1>;
+  Kernel::run(p.m, p.n, p.k, p.a, p.lda, p.b, p.ldb, p.c, 1, p.ldc, 1.0f, blocking);
 }
 
 template <class A, class B>
@@ -110,8 +113,11 @@ constexpr Index kMc = 256;    // rows of op(a) packed at once (256 KiB, in L2)
 constexpr Index kNc = 264;    // columns of a packed op(b), a multiple of kNr
 constexpr int kMinRows = 16;  // fewer rows waste most of a 32-row tile: Eigen does better
 
+// The kernel's aligned loads of packed op(a) need Eigen's 64-byte aligned storage.
+static_assert(EIGEN_MAX_ALIGN_BYTES >= 64, "packed panels must be 64-byte aligned");
+
 struct Buffers {
-  Vector a = Vector(kMc * kKc);  // 64-byte aligned (Eigen's allocator)
+  Vector a = Vector(kMc * kKc);
   Vector b = Vector(kKc * kNc);
 };
 
