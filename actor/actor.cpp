@@ -11,7 +11,7 @@ Actor::Actor(const Scenario& scenario, const TrainConfig& config, uint64_t incar
       rng_(seed ^ 0x5eed5eedULL),
       transport_(transport),
       batch_(scenario, config.envs_per_actor(), seed),
-      policy_(batch_.obs_size(), 3, config.network(), &rng_) {}
+      policy_(batch_.obs_size(), 3, config.network(), &rng_, config.algorithm() == SAC) {}
 
 void Actor::Run(const std::atomic<bool>& stop) {
   const int agents = batch_.total_agents(), per_world = batch_.agents_per_world();

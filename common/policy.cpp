@@ -11,11 +11,14 @@ nn::Activation ActivationOf(ActivationKind kind) {
   return kind == RELU ? nn::Activation::kRelu : nn::Activation::kTanh;
 }
 
-GaussianPolicy::GaussianPolicy(int obs_size, int act_size, const Network& network, Rng* init_rng)
+GaussianPolicy::GaussianPolicy(int obs_size, int act_size, const Network& network, Rng* init_rng,
+                               bool squashed)
     : obs_size_(obs_size),
       act_size_(act_size),
-      mean_(obs_size, std::vector<int>(network.hidden().begin(), network.hidden().end()), act_size,
-            ActivationOf(network.activation()), init_rng, 0.01f) {
+      squashed_(squashed),
+      mean_(obs_size, std::vector<int>(network.hidden().begin(), network.hidden().end()),
+            squashed ? 2 * act_size : act_size, ActivationOf(network.activation()), init_rng,
+            0.01f) {
   log_std_.value = nn::Matrix::Constant(act_size, 1, network.init_log_std());
   log_std_.grad = nn::Matrix::Zero(act_size, 1);
   nn::ParameterSet p;
@@ -25,7 +28,7 @@ GaussianPolicy::GaussianPolicy(int obs_size, int act_size, const Network& networ
 
 void GaussianPolicy::Register(nn::ParameterSet* params) {
   mean_.Register(params);
-  params->Add(&log_std_);
+  if (!squashed_) params->Add(&log_std_);
 }
 
 bool GaussianPolicy::Load(const PolicySnapshot& s) {
@@ -60,6 +63,21 @@ void GaussianPolicy::Act(std::span<const float> obs, int rows, Rng* rng, bool de
                          std::span<float> actions, std::span<float> logp) {
   NormalizeInto(obs, rows, &x_);
   mean_.Infer(x_, &mu_);
+  if (squashed_) {
+    sq_mean_ = mu_.topRows(act_size_);
+    sq_log_std_ = mu_.bottomRows(act_size_).cwiseMax(-20.0f).cwiseMin(2.0f);
+    if (noise_.rows() != act_size_ || noise_.cols() != rows) noise_.resize(act_size_, rows);
+    for (int r = 0; r < rows; ++r)
+      for (int k = 0; k < act_size_; ++k)
+        noise_(k, r) = deterministic ? 0.0f : static_cast<float>(rng->Normal());
+    nn::SquashedSample(sq_mean_, sq_log_std_, noise_, &a_, &lp_);
+    for (int r = 0; r < rows; ++r) {
+      for (int k = 0; k < act_size_; ++k)
+        actions[static_cast<size_t>(r) * act_size_ + k] = a_(k, r);
+      logp[r] = lp_(r);
+    }
+    return;
+  }
   if (noise_.rows() != act_size_ || noise_.cols() != rows) {
     noise_.resize(act_size_, rows);
     a_.resize(act_size_, rows);

@@ -1,6 +1,8 @@
-// The Gaussian policy of PPO and TPPO as both sides run it: observations normalised with
-// the learner's running statistics, an MLP for the action mean, a state-independent
-// log standard deviation. Actors sample from it; the learner trains its parameters.
+// The Gaussian policy as both sides run it: observations normalised with the learner's
+// running statistics, then either (PPO, TPPO) an MLP for the action mean and a
+// state-independent log standard deviation, or (SAC, `squashed`) an MLP for the mean and
+// the log standard deviation of a tanh-squashed Gaussian. Actors sample from it; the
+// learner trains its parameters.
 #pragma once
 
 #include <span>
@@ -18,13 +20,15 @@ nn::Activation ActivationOf(ActivationKind kind);
 
 class GaussianPolicy {
  public:
-  GaussianPolicy(int obs_size, int act_size, const Network& network, Rng* init_rng);
+  GaussianPolicy(int obs_size, int act_size, const Network& network, Rng* init_rng,
+                 bool squashed = false);
+  bool squashed() const { return squashed_; }
 
   int obs_size() const { return obs_size_; }
   int act_size() const { return act_size_; }
   nn::Mlp& mean_net() { return mean_; }
   nn::Tensor& log_std() { return log_std_; }
-  // Parameters in snapshot order: the mean network, then log_std.
+  // Parameters in snapshot order: the mean network, then log_std (not when squashed).
   void Register(nn::ParameterSet* params);
   int64_t num_weights() const { return num_weights_; }
 
@@ -44,11 +48,12 @@ class GaussianPolicy {
 
  private:
   int obs_size_, act_size_;
+  bool squashed_;
   nn::Mlp mean_;
   nn::Tensor log_std_;
   int64_t num_weights_ = 0;
   std::vector<float> obs_mean_, obs_inv_std_;
-  nn::Matrix x_, mu_, noise_, a_;
+  nn::Matrix x_, mu_, noise_, a_, sq_mean_, sq_log_std_;
   nn::Vector lp_, ls_;
 };
 

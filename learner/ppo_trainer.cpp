@@ -154,14 +154,13 @@ UpdateStats PpoTrainer::Update(double progress) {
       } else {
         terms = PpoPolicyLoss(logp_new, mb_logp_old_, mb_adv_, config_.ppo().clip(), dlogp_);
       }
-      const Eigen::Map<const nn::Vector> dlogp(dlogp_.data(), batch);
+      dlogp_vec_ = Eigen::Map<const nn::Vector>(dlogp_.data(), batch);
       dls_ = nn::Vector::Zero(act_size_);
-      nn::GaussianLogProbBackward(mean, ls_, a_, dlogp, &dmean_, &dls_);
+      nn::GaussianLogProbBackward(mean, ls_, a_, dlogp_vec_, &dmean_, &dls_);
       if (tppo) {
-        nn::Matrix dmean_kl;
-        const Eigen::Map<const nn::Vector> dkl(dkl_.data(), batch);
-        nn::GaussianKlBackward(old_mean_, old_ls_, mean, ls_, dkl, &dmean_kl, &dls_);
-        dmean_ += dmean_kl;
+        dkl_vec_ = Eigen::Map<const nn::Vector>(dkl_.data(), batch);
+        nn::GaussianKlBackward(old_mean_, old_ls_, mean, ls_, dkl_vec_, &dmean_kl_, &dls_);
+        dmean_ += dmean_kl_;
       }
       const float entropy = nn::GaussianEntropy(ls_);
       nn::GaussianEntropyBackward(ls_, -beta, &dls_);  // loss term -beta * H
@@ -242,12 +241,6 @@ void PpoTrainer::SaveState(CheckpointState* st) const {
   st->set_updates(updates_);
   st->clear_rng_state();
   for (int i = 0; i < 4; ++i) st->add_rng_state(rng_.state()[i]);
-}
-
-std::shared_ptr<PolicySnapshot> PpoTrainer::PolicyFromCheckpoint(const CheckpointState& st) {
-  PpoTrainer t(st.config(), st.obs_size(), st.act_size(), 0);
-  if (!t.LoadState(st)) return nullptr;
-  return t.Snapshot();
 }
 
 bool PpoTrainer::LoadState(const CheckpointState& st) {

@@ -15,7 +15,7 @@
 
 #include "actor/actor.h"
 #include "learner/checkpoint.h"
-#include "learner/ppo_trainer.h"
+#include "learner/trainer.h"
 #include "world/scenario.h"
 
 namespace swarm {
@@ -78,7 +78,8 @@ LocalRunResult TrainLocal(const TrainConfig& config, const Scenario& scenario,
   const int64_t total = opt.steps;
   if (files) std::filesystem::create_directories(opt.run_dir);
   const int obs_size = ObservationSize(scenario), act_size = 3;
-  PpoTrainer trainer(config, obs_size, act_size, config.seed());
+  const std::unique_ptr<Trainer> owned = MakeTrainer(config, obs_size, act_size, config.seed());
+  Trainer& trainer = *owned;
   int64_t steps = 0, episodes = 0;
   double wall_before = 0;
   if (opt.resume) {

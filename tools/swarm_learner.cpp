@@ -28,8 +28,8 @@ namespace {
 constexpr const char* kUsage =
     R"(usage: swarm_learner --config FILE --scenario FILE --run-dir DIR [options]
 
-Trains a shared policy for all agents with PPO or TPPO (configs/*.pbtxt), the actors
-running as threads of this process.
+Trains a shared policy for all agents with PPO, TPPO or SAC (configs/*.pbtxt), the
+actors running as threads of this process.
 
   --config FILE       training config (protobuf text format, configs/*.pbtxt)
   --scenario FILE     scenario (scenarios/*.pbtxt)
@@ -114,13 +114,6 @@ int main(int argc, char** argv) {
     scenario = swarm::LoadScenario(opt.scenario);
   } catch (const swarm::ConfigError& e) {
     std::fprintf(stderr, "swarm_learner: %s\n", e.what());
-    return 1;
-  }
-  if (config.algorithm() == swarm::SAC) {
-    std::fprintf(stderr,
-                 "swarm_learner: %s: SAC is not available in this build yet; use PPO "
-                 "or TPPO\n",
-                 opt.config.c_str());
     return 1;
   }
   if (config.network().lstm_size() > 0) {

@@ -13,7 +13,7 @@
 #include "common/policy.h"
 #include "idl/replay.pb.h"
 #include "learner/checkpoint.h"
-#include "learner/ppo_trainer.h"
+#include "learner/trainer.h"
 #include "world/metrics.h"
 #include "world/scenario.h"
 #include "world/scripted.h"
@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
   try {
     if (!opt.policy.empty()) {
       const swarm::CheckpointState st = swarm::ReadCheckpoint(opt.policy);
-      snapshot = swarm::PpoTrainer::PolicyFromCheckpoint(st);
+      snapshot = swarm::PolicyFromCheckpoint(st);
       if (!snapshot) {
         std::fprintf(stderr, "swarm_sim: %s: the checkpoint's weights do not match its config\n",
                      opt.policy.c_str());
@@ -168,7 +168,8 @@ int main(int argc, char** argv) {
   swarm::Rng policy_rng(scenario.seed());
   if (snapshot) {
     policy = std::make_unique<swarm::GaussianPolicy>(world.obs_size(), 3, train_config.network(),
-                                                     &policy_rng);
+                                                     &policy_rng,
+                                                     train_config.algorithm() == swarm::SAC);
     if (!policy->Load(*snapshot)) {
       std::fprintf(stderr, "swarm_sim: %s: the policy expects other observations than %s gives\n",
                    opt.policy.c_str(), scenario.name().c_str());

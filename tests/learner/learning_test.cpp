@@ -90,5 +90,29 @@ TEST(Learning, TppoBeatsRandom) {
   EXPECT_GT(learned, random + kMargin);
 }
 
+TEST(Learning, SacBeatsRandom) {
+  const double random = RandomPolicyReturn(Small(), 10);
+  TrainConfig c = LoadTrainConfig(std::string(SWARM_SOURCE_DIR) + "/configs/sac.pbtxt");
+  c.set_envs_per_actor(4);
+  c.set_time_horizon(64);
+  c.set_buffer_size(50000);                   // replay capacity
+  c.mutable_sac()->set_steps_per_update(12);  // one gradient step per world step
+  c.mutable_sac()->set_updates_per_step(1);
+  c.mutable_sac()->set_save_replay_buffer(false);
+  c.set_learning_rate(0.001f);
+  c.set_schedule(CONSTANT);
+  c.set_synchronous(true);
+  LocalRunOptions o;
+  o.actors = 2;
+  o.steps = 400000;
+  o.quiet = true;
+  const LocalRunResult r = TrainLocal(c, Small(), o);
+  ASSERT_TRUE(r.ok) << r.error;
+  const double learned = LastMcr(r, 5);
+  std::printf("SAC: random %.1f, learned %.1f after %lld steps\n", random, learned,
+              static_cast<long long>(r.steps));
+  EXPECT_GT(learned, random + kMargin);
+}
+
 }  // namespace
 }  // namespace swarm

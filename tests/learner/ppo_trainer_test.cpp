@@ -11,6 +11,7 @@
 
 #include "actor/actor.h"
 #include "learner/checkpoint.h"
+#include "learner/trainer.h"
 #include "world/scenario.h"
 
 namespace swarm {
@@ -37,8 +38,8 @@ TrainConfig SmallConfig(Algorithm algorithm) {
 // Fragments recorded from an actor stepping a real world with the trainer's policy.
 std::vector<Fragment> Record(const TrainConfig& config, int count) {
   InProcessTransport transport(count + 2);
-  PpoTrainer trainer(config, ObservationSize(Small()), 3, 9);
-  transport.PublishPolicy(trainer.Snapshot());
+  const std::unique_ptr<Trainer> trainer = MakeTrainer(config, ObservationSize(Small()), 3, 9);
+  transport.PublishPolicy(trainer->Snapshot());
   Actor actor(Small(), config, 77, 5, &transport);
   std::atomic<bool> stop{false};
   std::vector<Fragment> out;
@@ -48,7 +49,7 @@ std::vector<Fragment> Record(const TrainConfig& config, int count) {
     while (!transport.Take(&f, std::chrono::milliseconds(100))) {
     }
     out.push_back(std::move(f));
-    auto next = trainer.Snapshot();
+    auto next = trainer->Snapshot();
     next->version = i + 1;  // release the synchronous actor for the next fragment
     transport.PublishPolicy(next);
   }
@@ -58,39 +59,44 @@ std::vector<Fragment> Record(const TrainConfig& config, int count) {
   return out;
 }
 
-TEST(PpoTrainer, ResumeFromCheckpointIsBitIdentical) {
-  for (Algorithm algorithm : {PPO, TPPO}) {
-    const TrainConfig config = SmallConfig(algorithm);
+TEST(Trainer, ResumeFromCheckpointIsBitIdentical) {
+  for (Algorithm algorithm : {PPO, TPPO, SAC}) {
+    TrainConfig config = SmallConfig(algorithm);
+    if (algorithm == SAC) {
+      config.set_buffer_size(2000);  // replay capacity, saved with the checkpoint
+      config.mutable_sac()->set_steps_per_update(64);
+      config.set_batch_size(64);
+    }
     const int n = 4;
     const std::vector<Fragment> fragments = Record(config, n + 1);
     const int obs = ObservationSize(Small());
-    PpoTrainer straight(config, obs, 3, 1);
+    const auto straight = MakeTrainer(config, obs, 3, 1);
     for (int i = 0; i <= n; ++i) {
-      straight.Add(fragments[i]);
-      straight.Update(0.1 * i);
+      straight->Add(fragments[i]);
+      straight->Update(0.1 * i);
     }
-    PpoTrainer first(config, obs, 3, 1);
+    const auto first = MakeTrainer(config, obs, 3, 1);
     for (int i = 0; i < n; ++i) {
-      first.Add(fragments[i]);
-      first.Update(0.1 * i);
+      first->Add(fragments[i]);
+      first->Update(0.1 * i);
     }
     const auto dir = std::filesystem::temp_directory_path() / "swarm_resume_test";
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     CheckpointState st;
-    first.SaveState(&st);
-    st.set_updates(first.updates());
+    first->SaveState(&st);
+    st.set_updates(first->updates());
     const CheckpointState back = ReadCheckpoint(WriteCheckpoint(dir.string(), st, 2));
-    PpoTrainer resumed(config, obs, 3, 12345);  // different seed: everything must come back
-    ASSERT_TRUE(resumed.LoadState(back));
-    resumed.Add(fragments[n]);
-    resumed.Update(0.1 * n);
-    const std::vector<float> a = straight.Weights(), b = resumed.Weights();
+    const auto resumed = MakeTrainer(config, obs, 3, 12345);  // another seed: all must come back
+    ASSERT_TRUE(resumed->LoadState(back)) << "algorithm " << algorithm;
+    resumed->Add(fragments[n]);
+    resumed->Update(0.1 * n);
+    const std::vector<float> a = straight->Weights(), b = resumed->Weights();
     ASSERT_EQ(a.size(), b.size());
     EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(float)))
         << "algorithm " << algorithm;
-    EXPECT_NE(a, first.Weights());  // the extra update changed something
-    EXPECT_EQ(resumed.version(), n + 1);
+    EXPECT_NE(a, first->Weights()) << "algorithm " << algorithm;  // the update did something
+    EXPECT_EQ(resumed->version(), n + 1);
     std::filesystem::remove_all(dir);
   }
 }

@@ -1,0 +1,336 @@
+#include "learner/sac_trainer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "common/nn/gaussian.h"
+#include "common/nn/schedule.h"
+#include "learner/sac.h"
+
+namespace swarm {
+namespace {
+
+std::vector<int> Hidden(const Network& n) { return {n.hidden().begin(), n.hidden().end()}; }
+
+// x <- tau * from + (1 - tau) * x over two parameter sets of the same layout.
+void SoftUpdate(const nn::ParameterSet& from, nn::ParameterSet* to, float tau) {
+  for (size_t i = 0; i < from.tensors().size(); ++i) {
+    nn::Matrix& t = to->tensors()[i]->value;
+    t = tau * from.tensors()[i]->value + (1.0f - tau) * t;
+  }
+}
+
+}  // namespace
+
+SacTrainer::SacTrainer(const TrainConfig& config, int obs_size, int act_size, uint64_t seed)
+    : config_(config),
+      obs_size_(obs_size),
+      act_size_(act_size),
+      rng_(seed),
+      policy_(obs_size, act_size, config.network(), &rng_, /*squashed=*/true),
+      q1_(obs_size + act_size, Hidden(config.network()), 1,
+          ActivationOf(config.network().activation()), &rng_),
+      q2_(obs_size + act_size, Hidden(config.network()), 1,
+          ActivationOf(config.network().activation()), &rng_),
+      q1_target_(q1_),
+      q2_target_(q2_),
+      obs_stats_(obs_size),
+      capacity_(config.buffer_size()) {
+  policy_.Register(&policy_params_);
+  q1_.Register(&q_params_);
+  q2_.Register(&q_params_);
+  q1_target_.Register(&q_target_params_);
+  q2_target_.Register(&q_target_params_);
+  log_alpha_.value = nn::Matrix::Constant(1, 1, std::log(config.sac().init_entropy_coef()));
+  log_alpha_.grad = nn::Matrix::Zero(1, 1);
+  alpha_params_.Add(&log_alpha_);
+  policy_adam_ = std::make_unique<nn::Adam>(&policy_params_);
+  q_adam_ = std::make_unique<nn::Adam>(&q_params_);
+  alpha_adam_ = std::make_unique<nn::Adam>(&alpha_params_);
+  target_entropy_ =
+      config.sac().target_entropy() != 0 ? config.sac().target_entropy() : -float(act_size);
+  obs_.resize(capacity_ * obs_size_);
+  next_obs_.resize(capacity_ * obs_size_);
+  actions_.resize(capacity_ * act_size_);
+  rewards_.resize(capacity_);
+}
+
+void SacTrainer::Add(const Fragment& f) {
+  const int n = f.agents;
+  if (config_.normalize_observations())
+    obs_stats_.Add(f.obs, static_cast<int>(static_cast<size_t>(f.steps) * n));
+  size_t final_row = 0;
+  for (int t = 0; t < f.steps; ++t)
+    for (int a = 0; a < n; ++a) {
+      const size_t src = static_cast<size_t>(t) * n + a;
+      // Episodes end at the time limit: the next observation of a done step is the
+      // episode's last one, and the target still bootstraps from it.
+      const float* next =
+          f.dones[src] ? &f.final_obs[(final_row++) * obs_size_] : &f.obs[(src + n) * obs_size_];
+      std::copy_n(&f.obs[src * obs_size_], obs_size_, &obs_[next_ * obs_size_]);
+      std::copy_n(next, obs_size_, &next_obs_[next_ * obs_size_]);
+      std::copy_n(&f.actions[src * act_size_], act_size_, &actions_[next_ * act_size_]);
+      rewards_[next_] = f.rewards[src];
+      next_ = (next_ + 1) % capacity_;
+      size_ = std::min(size_ + 1, capacity_);
+    }
+  if (size_ >= std::max<int64_t>(config_.batch_size(), config_.sac().buffer_init_steps()))
+    owed_ += static_cast<double>(f.steps) * n * config_.sac().updates_per_step() /
+             config_.sac().steps_per_update();
+}
+
+bool SacTrainer::Ready() const { return owed_ >= 1.0; }
+
+void SacTrainer::Gather(const std::vector<int>& idx, bool next, nn::Matrix* x) const {
+  const std::vector<float>& src = next ? next_obs_ : obs_;
+  x->resize(obs_size_ + act_size_, static_cast<int>(idx.size()));
+  for (size_t j = 0; j < idx.size(); ++j) {
+    const float* o = &src[static_cast<size_t>(idx[j]) * obs_size_];
+    for (int k = 0; k < obs_size_; ++k)
+      (*x)(k, j) = mean_obs_.empty()
+                       ? o[k]
+                       : std::clamp((o[k] - mean_obs_[k]) * inv_std_obs_[k], -10.0f, 10.0f);
+    for (int k = 0; k < act_size_; ++k)
+      (*x)(obs_size_ + k, j) = next ? 0.0f : actions_[static_cast<size_t>(idx[j]) * act_size_ + k];
+  }
+}
+
+void SacTrainer::GradientStep(float lr, UpdateStats* s) {
+  const int b = config_.batch_size();
+  std::vector<int> idx(b);
+  for (int& i : idx) i = static_cast<int>(rng_.Below(size_));
+  nn::Matrix xa, xn;  // (obs; action) of the batch, and (next obs; next action)
+  Gather(idx, false, &xa);
+  Gather(idx, true, &xn);
+  const float alpha = std::exp(log_alpha_.value(0, 0));
+  auto noise = [&](nn::Matrix* m) {
+    m->resize(act_size_, b);
+    for (int j = 0; j < b; ++j)
+      for (int k = 0; k < act_size_; ++k) (*m)(k, j) = static_cast<float>(rng_.Normal());
+  };
+  // Targets from the next observations.
+  nn::Matrix out, eps, a_next, q1n, q2n;
+  nn::Vector logp_next;
+  policy_.mean_net().Infer(xn.topRows(obs_size_), &out);
+  const nn::Matrix mean_n = out.topRows(act_size_);
+  const nn::Matrix ls_n = out.bottomRows(act_size_).cwiseMax(-20.0f).cwiseMin(2.0f);
+  noise(&eps);
+  nn::SquashedSample(mean_n, ls_n, eps, &a_next, &logp_next);
+  xn.bottomRows(act_size_) = a_next;
+  q1_target_.Infer(xn, &q1n);
+  q2_target_.Infer(xn, &q2n);
+  std::vector<float> r(b), y(b), q1v(b), q2v(b), lpn(b), dq(b);
+  std::vector<unsigned char> done(b, 0);
+  for (int j = 0; j < b; ++j) {
+    r[j] = rewards_[idx[j]];
+    q1v[j] = q1n(0, j), q2v[j] = q2n(0, j), lpn[j] = logp_next(j);
+  }
+  SacTargets(r, done, q1v, q2v, lpn, alpha, config_.sac().gamma(), y);
+  // Critics.
+  float qloss = 0;
+  nn::Matrix dout(1, b);
+  for (nn::Mlp* q : {&q1_, &q2_}) {
+    const nn::Matrix& qv = q->Forward(xa);
+    for (int j = 0; j < b; ++j) q1v[j] = qv(0, j);
+    qloss += QLoss(q1v, y, dq);
+    for (int j = 0; j < b; ++j) dout(0, j) = dq[j];
+    q->Backward(dout);
+  }
+  if (std::isfinite(qloss) && q_params_.GradFinite()) {
+    q_params_.ClipGradNorm(config_.max_grad_norm());
+    q_adam_->Step(lr);
+  } else {
+    ++s->skipped_minibatches;
+  }
+  q_params_.ZeroGrad();
+  // Policy, through the critics by the reparameterised action.
+  const nn::Matrix& po = policy_.mean_net().Forward(xa.topRows(obs_size_));
+  const nn::Matrix mean = po.topRows(act_size_);
+  const nn::Matrix raw_ls = po.bottomRows(act_size_);
+  const nn::Matrix ls = raw_ls.cwiseMax(-20.0f).cwiseMin(2.0f);
+  nn::Matrix a_new;
+  nn::Vector logp;
+  noise(&eps);
+  nn::SquashedSample(mean, ls, eps, &a_new, &logp);
+  nn::Matrix xp = xa;
+  xp.bottomRows(act_size_) = a_new;
+  const nn::Matrix q1p = q1_.Forward(xp);
+  const nn::Matrix q2p = q2_.Forward(xp);
+  std::vector<float> lp(b), dlp(b), dq1(b), dq2(b);
+  for (int j = 0; j < b; ++j) lp[j] = logp(j), q1v[j] = q1p(0, j), q2v[j] = q2p(0, j);
+  const float ploss = SacPolicyLoss(lp, q1v, q2v, alpha, dlp, dq1, dq2);
+  nn::Matrix dx1, dx2;
+  for (int j = 0; j < b; ++j) dout(0, j) = dq1[j];
+  q1_.Backward(dout, &dx1);
+  for (int j = 0; j < b; ++j) dout(0, j) = dq2[j];
+  q2_.Backward(dout, &dx2);
+  q_params_.ZeroGrad();  // the critics only pass the gradient on to the action
+  const nn::Matrix daction = dx1.bottomRows(act_size_) + dx2.bottomRows(act_size_);
+  const nn::Vector dlogp = Eigen::Map<const nn::Vector>(dlp.data(), b);
+  nn::Matrix dmean, dls;
+  nn::SquashedSampleBackward(mean, ls, eps, daction, dlogp, &dmean, &dls);
+  // The clamp of log_std passes no gradient where it is active.
+  for (int j = 0; j < b; ++j)
+    for (int k = 0; k < act_size_; ++k)
+      if (raw_ls(k, j) < -20.0f || raw_ls(k, j) > 2.0f) dls(k, j) = 0;
+  nn::Matrix dpo(2 * act_size_, b);
+  dpo.topRows(act_size_) = dmean;
+  dpo.bottomRows(act_size_) = dls;
+  policy_.mean_net().Backward(dpo);
+  if (std::isfinite(ploss) && policy_params_.GradFinite()) {
+    policy_params_.ClipGradNorm(config_.max_grad_norm());
+    policy_adam_->Step(lr);
+  } else {
+    ++s->skipped_minibatches;
+  }
+  policy_params_.ZeroGrad();
+  // Entropy coefficient.
+  float dla = 0;
+  AlphaLoss(log_alpha_.value(0, 0), lp, target_entropy_, &dla);
+  log_alpha_.grad(0, 0) = dla;
+  if (std::isfinite(dla)) alpha_adam_->Step(lr);
+  alpha_params_.ZeroGrad();
+  SoftUpdate(q_params_, &q_target_params_, config_.sac().tau());
+  double mean_logp = 0;
+  for (float l : lp) mean_logp += l;
+  s->policy_loss += ploss;
+  s->value_loss += qloss;
+  s->entropy += static_cast<float>(-mean_logp / b);
+}
+
+UpdateStats SacTrainer::Update(double progress) {
+  UpdateStats s;
+  const int steps = static_cast<int>(owed_);
+  owed_ -= steps;
+  if (config_.normalize_observations()) {
+    mean_obs_.resize(obs_size_);
+    inv_std_obs_.resize(obs_size_);
+    for (int k = 0; k < obs_size_; ++k) {
+      mean_obs_[k] = static_cast<float>(obs_stats_.mean()[k]);
+      inv_std_obs_[k] = static_cast<float>(1.0 / std::sqrt(obs_stats_.Variance(k) + 1e-8));
+    }
+    policy_.SetNormalizer(mean_obs_, inv_std_obs_);
+  }
+  const float lr = nn::ScheduledRate(
+      config_.schedule() == LINEAR ? nn::Schedule::kLinear : nn::Schedule::kConstant,
+      config_.learning_rate(), static_cast<int64_t>(progress * 1e9), 1000000000);
+  s.learning_rate = lr;
+  for (int i = 0; i < steps; ++i) GradientStep(lr, &s);
+  if (steps > 0) {
+    s.policy_loss /= steps, s.value_loss /= steps, s.entropy /= steps;
+    s.samples = static_cast<int64_t>(steps) * config_.batch_size();
+  }
+  s.approx_kl = alpha();  // reported in the KL column for SAC: the entropy coefficient
+  ++version_;
+  ++updates_;
+  return s;
+}
+
+std::shared_ptr<PolicySnapshot> SacTrainer::Snapshot() const {
+  auto s = std::make_shared<PolicySnapshot>();
+  s->version = version_;
+  s->weights.resize(policy_params_.size());
+  policy_params_.Flatten(s->weights);
+  if (config_.normalize_observations()) {
+    s->obs_mean.resize(obs_size_);
+    s->obs_inv_std.resize(obs_size_);
+    for (int k = 0; k < obs_size_; ++k) {
+      s->obs_mean[k] = static_cast<float>(obs_stats_.mean()[k]);
+      s->obs_inv_std[k] = static_cast<float>(1.0 / std::sqrt(obs_stats_.Variance(k) + 1e-8));
+    }
+  }
+  return s;
+}
+
+std::vector<float> SacTrainer::Weights() const {
+  std::vector<float> w(policy_params_.size() + q_params_.size() + q_target_params_.size() + 1);
+  size_t at = 0;
+  for (const nn::ParameterSet* p : {&policy_params_, &q_params_, &q_target_params_}) {
+    p->Flatten(std::span<float>(w.data() + at, p->size()));
+    at += p->size();
+  }
+  w[at] = log_alpha_.value(0, 0);
+  return w;
+}
+
+void SacTrainer::SaveState(CheckpointState* st) const {
+  st->set_obs_size(obs_size_);
+  st->set_act_size(act_size_);
+  const std::vector<float> w = Weights();
+  *st->mutable_weights() = {w.begin(), w.end()};
+  std::vector<float> o;
+  for (const nn::Adam* a : {policy_adam_.get(), q_adam_.get(), alpha_adam_.get()}) {
+    std::vector<float> part(a->state_size());
+    a->FlattenState(part);
+    o.insert(o.end(), part.begin(), part.end());
+  }
+  *st->mutable_optimizer() = {o.begin(), o.end()};
+  auto* os = st->mutable_obs_stats();
+  os->set_count(obs_stats_.count());
+  *os->mutable_mean() = {obs_stats_.mean().begin(), obs_stats_.mean().end()};
+  *os->mutable_m2() = {obs_stats_.m2().begin(), obs_stats_.m2().end()};
+  st->set_policy_version(version_);
+  st->set_updates(updates_);
+  st->clear_rng_state();
+  for (int i = 0; i < 4; ++i) st->add_rng_state(rng_.state()[i]);
+  if (config_.sac().save_replay_buffer()) {
+    // size, next, owed, then the four arrays.
+    std::string& b = *st->mutable_replay_buffer();
+    b.clear();
+    auto put = [&b](const void* p, size_t n) { b.append(static_cast<const char*>(p), n); };
+    put(&size_, sizeof(size_));
+    put(&next_, sizeof(next_));
+    put(&owed_, sizeof(owed_));
+    for (const std::vector<float>* v : {&obs_, &next_obs_, &actions_, &rewards_})
+      put(v->data(), v->size() * sizeof(float));
+  }
+}
+
+bool SacTrainer::LoadState(const CheckpointState& st) {
+  int64_t adam_size =
+      policy_adam_->state_size() + q_adam_->state_size() + alpha_adam_->state_size();
+  const size_t replay_bytes =
+      2 * sizeof(int64_t) + sizeof(double) +
+      (obs_.size() + next_obs_.size() + actions_.size() + rewards_.size()) * sizeof(float);
+  if (st.obs_size() != obs_size_ || st.act_size() != act_size_ ||
+      st.weights_size() != static_cast<int>(Weights().size()) || st.optimizer_size() != adam_size ||
+      st.obs_stats().mean_size() != obs_size_ || st.obs_stats().m2_size() != obs_size_ ||
+      st.rng_state_size() != 4 ||
+      (st.has_replay_buffer() && st.replay_buffer().size() != replay_bytes))
+    return false;
+  size_t at = 0;
+  for (nn::ParameterSet* p : {&policy_params_, &q_params_, &q_target_params_}) {
+    p->Unflatten({st.weights().data() + at, static_cast<size_t>(p->size())});
+    at += p->size();
+  }
+  log_alpha_.value(0, 0) = st.weights(static_cast<int>(at));
+  at = 0;
+  for (nn::Adam* a : {policy_adam_.get(), q_adam_.get(), alpha_adam_.get()}) {
+    a->UnflattenState({st.optimizer().data() + at, static_cast<size_t>(a->state_size())});
+    at += a->state_size();
+  }
+  obs_stats_.Set(st.obs_stats().count(),
+                 {st.obs_stats().mean().begin(), st.obs_stats().mean().end()},
+                 {st.obs_stats().m2().begin(), st.obs_stats().m2().end()});
+  version_ = st.policy_version();
+  updates_ = st.updates();
+  uint64_t r[4];
+  for (int i = 0; i < 4; ++i) r[i] = st.rng_state(i);
+  rng_.set_state(r);
+  if (st.has_replay_buffer()) {
+    const char* p = st.replay_buffer().data();
+    auto get = [&p](void* dst, size_t n) {
+      std::memcpy(dst, p, n);
+      p += n;
+    };
+    get(&size_, sizeof(size_));
+    get(&next_, sizeof(next_));
+    get(&owed_, sizeof(owed_));
+    for (std::vector<float>* v : {&obs_, &next_obs_, &actions_, &rewards_})
+      get(v->data(), v->size() * sizeof(float));
+  }
+  return true;
+}
+
+}  // namespace swarm
