@@ -37,6 +37,30 @@ class RunningStats {
 
   double Variance(int k) const { return count_ > 1 ? m2_[k] / count_ : 1.0; }
 
+  // The normaliser as actors apply it: mean and 1 / sqrt(var + 1e-8), as floats.
+  void Normalizer(std::vector<float>* mean, std::vector<float>* inv_std) const {
+    mean->resize(size());
+    inv_std->resize(size());
+    for (int k = 0; k < size(); ++k) {
+      (*mean)[k] = static_cast<float>(mean_[k]);
+      (*inv_std)[k] = static_cast<float>(1.0 / std::sqrt(Variance(k) + 1e-8));
+    }
+  }
+
+  // To and from a checkpoint's ObservationStats; Load is false when the size differs.
+  template <class Proto>
+  void Save(Proto* p) const {
+    p->set_count(count_);
+    *p->mutable_mean() = {mean_.begin(), mean_.end()};
+    *p->mutable_m2() = {m2_.begin(), m2_.end()};
+  }
+  template <class Proto>
+  bool Load(const Proto& p) {
+    if (p.mean_size() != size() || p.m2_size() != size()) return false;
+    Set(p.count(), {p.mean().begin(), p.mean().end()}, {p.m2().begin(), p.m2().end()});
+    return true;
+  }
+
   // Writes (x - mean) / sqrt(var + 1e-8), clipped to [-clip, clip], for each of `rows` rows.
   void Normalize(std::span<const float> in, int rows, std::span<float> out,
                  float clip = 10.0f) const {

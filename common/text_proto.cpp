@@ -86,4 +86,28 @@ void TextProtoFile::Fail(const std::string& path, const std::string& reason) con
   throw ConfigError(name_ + ":" + std::to_string(LineOf(path)) + ": " + path + ": " + reason);
 }
 
+void FieldChecker::Fail(const std::string& path, const std::string& reason) const {
+  if (file_ != nullptr) file_->Fail(path, reason);
+  throw ConfigError(what_ + ": " + path + ": " + reason);
+}
+
+void FieldChecker::Positive(const std::string& path, double v) const {
+  if (!(v > 0)) Fail(path, "must be > 0 (got " + Str(v) + ")");
+}
+
+void FieldChecker::NonNegative(const std::string& path, double v) const {
+  if (!(v >= 0)) Fail(path, "must be >= 0 (got " + Str(v) + ")");
+}
+
+void FieldChecker::InRange(const std::string& path, double v, double lo, double hi) const {
+  if (!(v >= lo && v <= hi))
+    Fail(path, "must be in [" + Str(lo) + ", " + Str(hi) + "] (got " + Str(v) + ")");
+}
+
+std::string FieldChecker::Str(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
 }  // namespace swarm

@@ -46,4 +46,22 @@ class TextProtoFile {
   std::shared_ptr<google::protobuf::TextFormat::ParseInfoTree> tree_;
 };
 
+// Range checks made after parsing, failing with "FILE:LINE: FIELD: REASON" (or
+// "WHAT: FIELD: REASON" for a message built in code, with no file).
+class FieldChecker {
+ public:
+  FieldChecker(const TextProtoFile* file, std::string what) : file_(file), what_(std::move(what)) {}
+
+  [[noreturn]] void Fail(const std::string& path, const std::string& reason) const;
+  void Positive(const std::string& path, double v) const;
+  void NonNegative(const std::string& path, double v) const;
+  void InRange(const std::string& path, double v, double lo, double hi) const;
+  // A number as messages print it.
+  static std::string Str(double v);
+
+ private:
+  const TextProtoFile* file_;
+  std::string what_;
+};
+
 }  // namespace swarm

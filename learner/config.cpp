@@ -1,34 +1,11 @@
 #include "learner/config.h"
 
-#include <sstream>
-
 namespace swarm {
 namespace {
 
-class Checker {
+class Checker : public FieldChecker {
  public:
-  explicit Checker(const TextProtoFile* file) : file_(file) {}
-  [[noreturn]] void Fail(const std::string& path, const std::string& reason) const {
-    if (file_ != nullptr) file_->Fail(path, reason);
-    throw ConfigError("config: " + path + ": " + reason);
-  }
-  void InRange(const std::string& path, double v, double lo, double hi) const {
-    if (!(v >= lo && v <= hi)) {
-      std::ostringstream s;
-      s << "must be in [" << lo << ", " << hi << "] (got " << v << ")";
-      Fail(path, s.str());
-    }
-  }
-  void Positive(const std::string& path, double v) const {
-    if (!(v > 0)) {
-      std::ostringstream s;
-      s << "must be > 0 (got " << v << ")";
-      Fail(path, s.str());
-    }
-  }
-
- private:
-  const TextProtoFile* file_;
+  explicit Checker(const TextProtoFile* file) : FieldChecker(file, "config") {}
 };
 
 }  // namespace

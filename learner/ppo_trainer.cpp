@@ -212,14 +212,7 @@ std::shared_ptr<PolicySnapshot> PpoTrainer::Snapshot() const {
   const_cast<GaussianPolicy&>(policy_).Register(&p);
   s->weights.resize(p.size());
   p.Flatten(s->weights);
-  if (config_.normalize_observations()) {
-    s->obs_mean.resize(obs_size_);
-    s->obs_inv_std.resize(obs_size_);
-    for (int k = 0; k < obs_size_; ++k) {
-      s->obs_mean[k] = static_cast<float>(obs_stats_.mean()[k]);
-      s->obs_inv_std[k] = static_cast<float>(1.0 / std::sqrt(obs_stats_.Variance(k) + 1e-8));
-    }
-  }
+  if (config_.normalize_observations()) obs_stats_.Normalizer(&s->obs_mean, &s->obs_inv_std);
   return s;
 }
 
@@ -233,10 +226,7 @@ void PpoTrainer::SaveState(CheckpointState* st) const {
   std::vector<float> o(adam_->state_size());
   adam_->FlattenState(o);
   *st->mutable_optimizer() = {o.begin(), o.end()};
-  auto* os = st->mutable_obs_stats();
-  os->set_count(obs_stats_.count());
-  *os->mutable_mean() = {obs_stats_.mean().begin(), obs_stats_.mean().end()};
-  *os->mutable_m2() = {obs_stats_.m2().begin(), obs_stats_.m2().end()};
+  obs_stats_.Save(st->mutable_obs_stats());
   st->set_policy_version(version_);
   st->set_updates(updates_);
   st->clear_rng_state();
@@ -251,9 +241,7 @@ bool PpoTrainer::LoadState(const CheckpointState& st) {
     return false;
   params_.Unflatten({st.weights().data(), static_cast<size_t>(st.weights_size())});
   adam_->UnflattenState({st.optimizer().data(), static_cast<size_t>(st.optimizer_size())});
-  obs_stats_.Set(st.obs_stats().count(),
-                 {st.obs_stats().mean().begin(), st.obs_stats().mean().end()},
-                 {st.obs_stats().m2().begin(), st.obs_stats().m2().end()});
+  obs_stats_.Load(st.obs_stats());
   version_ = st.policy_version();
   updates_ = st.updates();
   uint64_t r[4];

@@ -204,12 +204,7 @@ UpdateStats SacTrainer::Update(double progress) {
   const int steps = static_cast<int>(owed_);
   owed_ -= steps;
   if (config_.normalize_observations()) {
-    mean_obs_.resize(obs_size_);
-    inv_std_obs_.resize(obs_size_);
-    for (int k = 0; k < obs_size_; ++k) {
-      mean_obs_[k] = static_cast<float>(obs_stats_.mean()[k]);
-      inv_std_obs_[k] = static_cast<float>(1.0 / std::sqrt(obs_stats_.Variance(k) + 1e-8));
-    }
+    obs_stats_.Normalizer(&mean_obs_, &inv_std_obs_);
     policy_.SetNormalizer(mean_obs_, inv_std_obs_);
   }
   const float lr = nn::ScheduledRate(
@@ -232,14 +227,7 @@ std::shared_ptr<PolicySnapshot> SacTrainer::Snapshot() const {
   s->version = version_;
   s->weights.resize(policy_params_.size());
   policy_params_.Flatten(s->weights);
-  if (config_.normalize_observations()) {
-    s->obs_mean.resize(obs_size_);
-    s->obs_inv_std.resize(obs_size_);
-    for (int k = 0; k < obs_size_; ++k) {
-      s->obs_mean[k] = static_cast<float>(obs_stats_.mean()[k]);
-      s->obs_inv_std[k] = static_cast<float>(1.0 / std::sqrt(obs_stats_.Variance(k) + 1e-8));
-    }
-  }
+  if (config_.normalize_observations()) obs_stats_.Normalizer(&s->obs_mean, &s->obs_inv_std);
   return s;
 }
 
@@ -266,10 +254,7 @@ void SacTrainer::SaveState(CheckpointState* st) const {
     o.insert(o.end(), part.begin(), part.end());
   }
   *st->mutable_optimizer() = {o.begin(), o.end()};
-  auto* os = st->mutable_obs_stats();
-  os->set_count(obs_stats_.count());
-  *os->mutable_mean() = {obs_stats_.mean().begin(), obs_stats_.mean().end()};
-  *os->mutable_m2() = {obs_stats_.m2().begin(), obs_stats_.m2().end()};
+  obs_stats_.Save(st->mutable_obs_stats());
   st->set_policy_version(version_);
   st->set_updates(updates_);
   st->clear_rng_state();
@@ -310,9 +295,7 @@ bool SacTrainer::LoadState(const CheckpointState& st) {
     a->UnflattenState({st.optimizer().data() + at, static_cast<size_t>(a->state_size())});
     at += a->state_size();
   }
-  obs_stats_.Set(st.obs_stats().count(),
-                 {st.obs_stats().mean().begin(), st.obs_stats().mean().end()},
-                 {st.obs_stats().m2().begin(), st.obs_stats().m2().end()});
+  obs_stats_.Load(st.obs_stats());
   version_ = st.policy_version();
   updates_ = st.updates();
   uint64_t r[4];

@@ -9,24 +9,9 @@
 namespace swarm {
 namespace {
 
-class Checker {
+class Checker : public FieldChecker {
  public:
-  explicit Checker(const TextProtoFile* file) : file_(file) {}
-
-  [[noreturn]] void Fail(const std::string& path, const std::string& reason) const {
-    if (file_ != nullptr) file_->Fail(path, reason);
-    throw ConfigError("scenario: " + path + ": " + reason);
-  }
-  void Positive(const std::string& path, double v) const {
-    if (!(v > 0)) Fail(path, "must be > 0 (got " + Str(v) + ")");
-  }
-  void NonNegative(const std::string& path, double v) const {
-    if (!(v >= 0)) Fail(path, "must be >= 0 (got " + Str(v) + ")");
-  }
-  void InRange(const std::string& path, double v, double lo, double hi) const {
-    if (!(v >= lo && v <= hi))
-      Fail(path, "must be in [" + Str(lo) + ", " + Str(hi) + "] (got " + Str(v) + ")");
-  }
+  explicit Checker(const TextProtoFile* file) : FieldChecker(file, "scenario") {}
   void Inside(const std::string& path, const Vec3& p, float arena) const {
     InRange(path + ".x", p.x(), 0, arena);
     InRange(path + ".y", p.y(), 0, arena);
@@ -42,14 +27,6 @@ class Checker {
     for (int i = 0; i < m.waypoints_size(); ++i)
       Inside(path + ".waypoints[" + std::to_string(i) + "]", m.waypoints(i), arena);
   }
-  static std::string Str(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-  }
-
- private:
-  const TextProtoFile* file_;
 };
 
 }  // namespace
