@@ -1,6 +1,8 @@
 # Benchmarks (docs/benchmarks.md). Run them with ./swarm bench, or bench/run BUILD_DIR.
 add_executable(world_bench world_bench.cpp)
 target_link_libraries(world_bench PRIVATE swarm_world PkgConfig::BULLET)
+add_executable(learner_bench learner_bench.cpp)
+target_link_libraries(learner_bench PRIVATE swarm_learner_lib)
 add_executable(nn_bench nn_bench.cpp)
 target_link_libraries(nn_bench PRIVATE swarm_nn)
 
