@@ -1,4 +1,4 @@
-// swarm_learner: trains a policy with PPO or TPPO. Actors run as threads in this process
+// swarm_learner: trains a policy with PPO, TPPO or SAC. Actors run as threads in this process
 // (--local-actors N) and reach the learner through the in-process transport; the DDS
 // transport and separate actor processes come with issue 4.
 #include <google/protobuf/text_format.h>
