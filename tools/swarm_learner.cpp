@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/cli.h"
 #include "learner/config.h"
 #include "tools/local_run.h"
 #include "world/scenario.h"
@@ -45,11 +46,6 @@ actors running as threads of this process.
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
 
-[[noreturn]] void Usage(const std::string& error) {
-  std::fprintf(stderr, "swarm_learner: %s\n\n%s", error.c_str(), kUsage);
-  std::exit(2);
-}
-
 struct Options {
   std::string config, scenario, run_dir;
   int actors = 2;
@@ -60,46 +56,34 @@ struct Options {
 
 Options Parse(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) Usage(arg + " needs a value");
-      return argv[++i];
-    };
-    auto number = [&](const std::string& v) -> long long {
-      char* end = nullptr;
-      const long long n = std::strtoll(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || n < 0) Usage(arg + ": not a non-negative integer: " + v);
-      return n;
-    };
-    if (arg == "--help" || arg == "-h") {
-      std::fputs(kUsage, stdout);
-      std::exit(0);
-    } else if (arg == "--config") {
-      o.config = value();
+  swarm::Args args(argc, argv, "swarm_learner", kUsage);
+  while (args.Next()) {
+    const std::string& arg = args.arg();
+    if (arg == "--config") {
+      o.config = args.Value();
     } else if (arg == "--scenario") {
-      o.scenario = value();
+      o.scenario = args.Value();
     } else if (arg == "--run-dir") {
-      o.run_dir = value();
+      o.run_dir = args.Value();
     } else if (arg == "--local-actors") {
-      o.actors = static_cast<int>(number(value()));
+      o.actors = static_cast<int>(args.Number());
     } else if (arg == "--steps") {
-      o.steps = number(value());
+      o.steps = args.Number();
     } else if (arg == "--seed") {
-      o.seed = number(value());
+      o.seed = args.Number();
       o.has_seed = true;
     } else if (arg == "--resume") {
       o.resume = true;
     } else if (arg == "--quiet") {
       o.quiet = true;
     } else {
-      Usage("unknown option " + arg);
+      args.Usage("unknown option " + arg);
     }
   }
-  if (o.config.empty()) Usage("--config is required");
-  if (o.scenario.empty()) Usage("--scenario is required");
-  if (o.run_dir.empty()) Usage("--run-dir is required");
-  if (o.actors < 1 || o.actors > 256) Usage("--local-actors must be in [1, 256]");
+  if (o.config.empty()) args.Usage("--config is required");
+  if (o.scenario.empty()) args.Usage("--scenario is required");
+  if (o.run_dir.empty()) args.Usage("--run-dir is required");
+  if (o.actors < 1 || o.actors > 256) args.Usage("--local-actors must be in [1, 256]");
   return o;
 }
 

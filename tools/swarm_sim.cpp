@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.h"
 #include "common/policy.h"
 #include "idl/replay.pb.h"
 #include "learner/checkpoint.h"
@@ -47,56 +48,39 @@ struct Options {
   uint64_t seed = 0;
 };
 
-[[noreturn]] void Usage(const std::string& error) {
-  std::fprintf(stderr, "swarm_sim: %s\n\n%s", error.c_str(), kUsage);
-  std::exit(2);
-}
-
 Options Parse(int argc, char** argv) {
   Options o;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= argc) Usage(arg + " needs a value");
-      return argv[++i];
-    };
-    auto number = [&](const std::string& v) -> long long {
-      char* end = nullptr;
-      const long long n = std::strtoll(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || n < 0) Usage(arg + ": not a non-negative integer: " + v);
-      return n;
-    };
-    if (arg == "--help" || arg == "-h") {
-      std::fputs(kUsage, stdout);
-      std::exit(0);
-    } else if (arg == "--scenario") {
-      o.scenario = value();
+  swarm::Args args(argc, argv, "swarm_sim", kUsage);
+  while (args.Next()) {
+    const std::string& arg = args.arg();
+    if (arg == "--scenario") {
+      o.scenario = args.Value();
     } else if (arg == "--policy") {
-      o.policy = value();
+      o.policy = args.Value();
     } else if (arg == "--controller") {
-      o.controller = value();
+      o.controller = args.Value();
     } else if (arg == "--distance") {
-      o.distance = value();
+      o.distance = args.Value();
     } else if (arg == "--episodes") {
-      o.episodes = static_cast<int>(number(value()));
+      o.episodes = static_cast<int>(args.Number());
     } else if (arg == "--seed") {
-      o.seed = number(value());
+      o.seed = args.Number();
       o.has_seed = true;
     } else if (arg == "--metrics") {
-      o.metrics = value();
+      o.metrics = args.Value();
     } else if (arg == "--replay") {
-      o.replay = value();
+      o.replay = args.Value();
     } else if (arg == "--quiet") {
       o.quiet = true;
     } else {
-      Usage("unknown option " + arg);
+      args.Usage("unknown option " + arg);
     }
   }
-  if (o.scenario.empty() && o.policy.empty()) Usage("--scenario is required");
-  if (o.controller != "scripted") Usage("unknown controller '" + o.controller + "'");
+  if (o.scenario.empty() && o.policy.empty()) args.Usage("--scenario is required");
+  if (o.controller != "scripted") args.Usage("unknown controller '" + o.controller + "'");
   if (!o.distance.empty() && o.distance != "geodesic" && o.distance != "euclidean")
-    Usage("--distance must be geodesic or euclidean, got '" + o.distance + "'");
-  if (o.episodes < 1) Usage("--episodes must be at least 1");
+    args.Usage("--distance must be geodesic or euclidean, got '" + o.distance + "'");
+  if (o.episodes < 1) args.Usage("--episodes must be at least 1");
   return o;
 }
 

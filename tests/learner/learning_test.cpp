@@ -70,25 +70,20 @@ LocalRunResult Train(const std::string& config_file, int64_t steps) {
 // The bar is random + 25, about 10%.
 constexpr double kMargin = 25.0;
 
-TEST(Learning, PpoBeatsRandom) {
+// Trains with `config_file` and checks the last MCR against a random policy's.
+void ExpectBeatsRandom(const char* name, const std::string& config_file) {
   const double random = RandomPolicyReturn(Small(), 10);
-  const LocalRunResult r = Train("ppo.pbtxt", 1500000);
+  const LocalRunResult r = Train(config_file, 1500000);
   ASSERT_TRUE(r.ok) << r.error;
   const double learned = LastMcr(r, 5);
-  std::printf("PPO: random %.1f, learned %.1f after %lld steps\n", random, learned,
+  std::printf("%s: random %.1f, learned %.1f after %lld steps\n", name, random, learned,
               static_cast<long long>(r.steps));
   EXPECT_GT(learned, random + kMargin);
 }
 
-TEST(Learning, TppoBeatsRandom) {
-  const double random = RandomPolicyReturn(Small(), 10);
-  const LocalRunResult r = Train("tppo.pbtxt", 1500000);
-  ASSERT_TRUE(r.ok) << r.error;
-  const double learned = LastMcr(r, 5);
-  std::printf("TPPO: random %.1f, learned %.1f after %lld steps\n", random, learned,
-              static_cast<long long>(r.steps));
-  EXPECT_GT(learned, random + kMargin);
-}
+TEST(Learning, PpoBeatsRandom) { ExpectBeatsRandom("PPO", "ppo.pbtxt"); }
+
+TEST(Learning, TppoBeatsRandom) { ExpectBeatsRandom("TPPO", "tppo.pbtxt"); }
 
 TEST(Learning, SacBeatsRandom) {
   const double random = RandomPolicyReturn(Small(), 10);
