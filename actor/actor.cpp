@@ -2,27 +2,44 @@
 
 #include <algorithm>
 
+#include "world/batch.h"
+
 namespace swarm {
 
 Actor::Actor(const Scenario& scenario, const TrainConfig& config, uint64_t incarnation,
+             uint64_t seed, Transport* transport)
+    : Actor(std::make_unique<WorldBatch>(scenario, config.envs_per_actor(), seed), config,
+            incarnation, seed, transport) {}
+
+Actor::Actor(std::unique_ptr<VectorEnv> env, const TrainConfig& config, uint64_t incarnation,
              uint64_t seed, Transport* transport)
     : config_(config),
       incarnation_(incarnation),
       rng_(seed ^ 0x5eed5eedULL),
       transport_(transport),
-      batch_(scenario, config.envs_per_actor(), seed),
-      policy_(batch_.obs_size(), 3, config.network(), &rng_, config.algorithm() == SAC) {}
+      env_(std::move(env)),
+      policy_(env_->obs_size(), env_->act_size(), config.network(), &rng_,
+              config.algorithm() == SAC) {}
+
+int FragmentSteps(const TrainConfig& config, int agents) {
+  const int steps =
+      std::clamp(config.buffer_size() / std::max(1, agents), 1, config.time_horizon());
+  if (config.network().lstm_size() == 0) return steps;
+  const int l = config.network().sequence_length();
+  return std::max(l, steps / l * l);
+}
 
 void Actor::Run(const std::atomic<bool>& stop) {
-  const int agents = batch_.total_agents(), per_world = batch_.agents_per_world();
-  // A fragment holds time_horizon steps, or fewer when that would overfill the learner's
-  // buffer on its own.
-  const int obs_size = batch_.obs_size(), act = 3;
-  const int horizon =
-      std::clamp(config_.buffer_size() / std::max(1, agents), 1, config_.time_horizon());
+  VectorEnv& env = *env_;
+  const int agents = env.total_agents(), per_world = env.agents_per_world();
+  const int obs_size = env.obs_size(), act = env.act_size();
+  const int horizon = FragmentSteps(config_, agents);
+  const int seq = policy_.recurrent() ? config_.network().sequence_length() : 0;
+  const size_t state = policy_.state_size();
+  policy_.ResetState(agents);
   std::shared_ptr<const PolicySnapshot> policy = transport_->WaitPolicy(0);
   if (!policy || !policy_.Load(*policy)) return;
-  std::vector<float> episode_return(batch_.num_worlds(), 0.0f);
+  std::vector<float> episode_return(env.num_worlds(), 0.0f);
   uint64_t sequence = 0;
   while (!stop.load()) {
     if (config_.synchronous() && sequence > 0) {
@@ -47,32 +64,37 @@ void Actor::Run(const std::atomic<bool>& stop) {
     f.logp.resize(static_cast<size_t>(horizon) * agents);
     f.rewards.resize(static_cast<size_t>(horizon) * agents);
     f.dones.resize(static_cast<size_t>(horizon) * agents);
-    const auto obs0 = batch_.observations();
+    if (seq > 0) f.initial_state.resize(horizon / seq * agents * state);
+    const auto obs0 = env.observations();
     std::copy(obs0.begin(), obs0.end(), f.obs.begin());
     for (int t = 0; t < horizon && !stop.load(); ++t) {
       const size_t row = static_cast<size_t>(t) * agents;
+      if (seq > 0 && t % seq == 0)
+        policy_.CopyState(
+            std::span<float>(&f.initial_state[t / seq * agents * state], agents * state));
       std::span<float> a(&f.actions[row * act], static_cast<size_t>(agents) * act);
-      policy_.Act(batch_.observations(), agents, &rng_, false, a,
+      policy_.Act(env.observations(), agents, &rng_, false, a,
                   std::span<float>(&f.logp[row], agents));
-      batch_.Step(a);
-      const auto r = batch_.rewards();
+      env.Step(a);
+      const auto r = env.rewards();
       std::copy(r.begin(), r.end(), f.rewards.begin() + row);
-      for (int w = 0; w < batch_.num_worlds(); ++w) {
+      for (int w = 0; w < env.num_worlds(); ++w) {
         float sum = 0;
         for (int k = 0; k < per_world; ++k) sum += r[w * per_world + k];
         episode_return[w] += sum / per_world;
-        const uint8_t done = batch_.dones()[w];
+        const uint8_t done = env.dones()[w];
         std::fill_n(f.dones.begin() + row + w * per_world, per_world, done);
         if (done) {
+          if (seq > 0) policy_.ResetRows(w * per_world, per_world);
           const auto fin =
-              batch_.final_observations().subspan(static_cast<size_t>(w) * per_world * obs_size,
-                                                  static_cast<size_t>(per_world) * obs_size);
+              env.final_observations().subspan(static_cast<size_t>(w) * per_world * obs_size,
+                                               static_cast<size_t>(per_world) * obs_size);
           f.final_obs.insert(f.final_obs.end(), fin.begin(), fin.end());
           f.episode_returns.push_back(episode_return[w]);
           episode_return[w] = 0;
         }
       }
-      const auto o = batch_.observations();
+      const auto o = env.observations();
       std::copy(o.begin(), o.end(), f.obs.begin() + (row + agents) * obs_size);
       steps_ += agents;
     }

@@ -1,29 +1,40 @@
-// An actor: its worlds, batched policy inference for all their agents, and trajectory
-// fragments published through a Transport. Runs as a thread of the learner
-// (--local-actors) or, later, as its own process over DDS.
+// An actor: its environments (the scenario's worlds), batched policy inference for all their
+// agents, and trajectory fragments published through a Transport. Runs as a thread of the
+// learner (--local-actors) or, later, as its own process over DDS.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
 
+#include "common/env.h"
 #include "common/policy.h"
 #include "common/transport.h"
 #include "idl/scenario.pb.h"
 #include "idl/train_config.pb.h"
-#include "world/batch.h"
 
 namespace swarm {
 
+// Steps per fragment for `agents` agents: time_horizon, or fewer when that would overfill
+// the learner's buffer on its own; a multiple of network.sequence_length for a recurrent
+// policy.
+int FragmentSteps(const TrainConfig& config, int agents);
+
 class Actor {
  public:
-  // `incarnation` identifies this actor in its fragments; `seed` drives its worlds and its
-  // action noise.
+  // `incarnation` identifies this actor in its fragments; `seed` drives its worlds
+  // (config.envs_per_actor() of the scenario) and its action noise.
   Actor(const Scenario& scenario, const TrainConfig& config, uint64_t incarnation, uint64_t seed,
         Transport* transport);
+  // The same over any batch of environments.
+  Actor(std::unique_ptr<VectorEnv> env, const TrainConfig& config, uint64_t incarnation,
+        uint64_t seed, Transport* transport);
 
   // Loops until `stop` is set or the transport closes: waits for a policy, then steps its
   // worlds and publishes one fragment of `time_horizon` steps after another. In synchronous
   // mode each fragment waits for the policy version after the previous fragment's.
+  // A recurrent policy's fragments hold a whole number of sequences (network.
+  // sequence_length steps each) and the state that entered each sequence's first step.
   void Run(const std::atomic<bool>& stop);
 
   int64_t steps() const { return steps_; }
@@ -33,7 +44,7 @@ class Actor {
   uint64_t incarnation_;
   Rng rng_;
   Transport* transport_;
-  WorldBatch batch_;
+  std::unique_ptr<VectorEnv> env_;
   GaussianPolicy policy_;
   int64_t steps_ = 0;
 };

@@ -1,6 +1,8 @@
 #include "common/policy.h"
 
 #include <algorithm>
+#include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include "common/nn/gaussian.h"
@@ -11,14 +13,33 @@ nn::Activation ActivationOf(ActivationKind kind) {
   return kind == RELU ? nn::Activation::kRelu : nn::Activation::kTanh;
 }
 
+namespace {
+
+std::vector<int> MeanHidden(const Network& n) {
+  if (n.lstm_size() > 0) return {};  // after the LSTM: one linear layer
+  return {n.hidden().begin(), n.hidden().end()};
+}
+
+}  // namespace
+
 GaussianPolicy::GaussianPolicy(int obs_size, int act_size, const Network& network, Rng* init_rng,
                                bool squashed)
     : obs_size_(obs_size),
       act_size_(act_size),
       squashed_(squashed),
-      mean_(obs_size, std::vector<int>(network.hidden().begin(), network.hidden().end()),
+      mean_(network.lstm_size() > 0 ? network.lstm_size() : obs_size, MeanHidden(network),
             squashed ? 2 * act_size : act_size, ActivationOf(network.activation()), init_rng,
             0.01f) {
+  if (network.lstm_size() > 0) {
+    if (squashed) throw std::invalid_argument("GaussianPolicy: no recurrent squashed policy");
+    if (network.hidden_size() == 0)
+      throw std::invalid_argument("GaussianPolicy: a recurrent policy needs hidden layers");
+    const std::vector<int> hidden(network.hidden().begin(), network.hidden().end() - 1);
+    trunk_.emplace(obs_size, hidden, network.hidden(network.hidden_size() - 1),
+                   ActivationOf(network.activation()), init_rng, std::sqrt(2.0f),
+                   /*activate_output=*/true);
+    lstm_.emplace(trunk_->out(), network.lstm_size(), init_rng);
+  }
   log_std_.value = nn::Matrix::Constant(act_size, 1, network.init_log_std());
   log_std_.grad = nn::Matrix::Zero(act_size, 1);
   nn::ParameterSet p;
@@ -27,6 +48,10 @@ GaussianPolicy::GaussianPolicy(int obs_size, int act_size, const Network& networ
 }
 
 void GaussianPolicy::Register(nn::ParameterSet* params) {
+  if (recurrent()) {
+    trunk_->Register(params);
+    lstm_->Register(params);
+  }
   mean_.Register(params);
   if (!squashed_) params->Add(&log_std_);
 }
@@ -59,10 +84,50 @@ void GaussianPolicy::NormalizeInto(std::span<const float> obs, int rows, nn::Mat
   }
 }
 
+const nn::Matrix& GaussianPolicy::ForwardMean(const nn::Matrix& x, int steps, const nn::Matrix* h0,
+                                              const nn::Matrix* c0, const nn::Matrix* keep) {
+  if (!recurrent()) return mean_.Forward(x);
+  const nn::Matrix& f = trunk_->Forward(x);
+  lstm_->Forward(f, steps, *h0, *c0, &hs_, keep);
+  return mean_.Forward(hs_);
+}
+
+void GaussianPolicy::BackwardMean(const nn::Matrix& dmean) {
+  if (!recurrent()) return mean_.Backward(dmean);
+  mean_.Backward(dmean, &dhs_);
+  lstm_->Backward(dhs_, &dfeatures_);
+  trunk_->Backward(dfeatures_);
+}
+
+void GaussianPolicy::ResetState(int rows) {
+  h_.setZero(memory_size(), rows);
+  c_.setZero(memory_size(), rows);
+}
+
+void GaussianPolicy::ResetRows(int first, int count) {
+  h_.middleCols(first, count).setZero();
+  c_.middleCols(first, count).setZero();
+}
+
+void GaussianPolicy::CopyState(std::span<float> out) const {
+  const int n = memory_size();
+  for (Eigen::Index r = 0; r < h_.cols(); ++r) {
+    std::copy_n(h_.col(r).data(), n, &out[r * 2 * n]);
+    std::copy_n(c_.col(r).data(), n, &out[r * 2 * n + n]);
+  }
+}
+
 void GaussianPolicy::Act(std::span<const float> obs, int rows, Rng* rng, bool deterministic,
                          std::span<float> actions, std::span<float> logp) {
   NormalizeInto(obs, rows, &x_);
-  mean_.Infer(x_, &mu_);
+  if (recurrent()) {
+    if (h_.cols() != rows) ResetState(rows);
+    trunk_->Infer(x_, &features_);
+    lstm_->Step(features_, &h_, &c_);
+    mean_.Infer(h_, &mu_);
+  } else {
+    mean_.Infer(x_, &mu_);
+  }
   if (squashed_) {
     sq_mean_ = mu_.topRows(act_size_);
     sq_log_std_ = mu_.bottomRows(act_size_).cwiseMax(-20.0f).cwiseMin(2.0f);

@@ -3,10 +3,17 @@
 // state-independent log standard deviation, or (SAC, `squashed`) an MLP for the mean and
 // the log standard deviation of a tanh-squashed Gaussian. Actors sample from it; the
 // learner trains its parameters.
+//
+// With network.lstm_size > 0 the policy is recurrent (Table 8, PPO and TPPO): the hidden
+// layers, all activated, feed an LSTM whose output a linear layer maps to the mean. Each
+// row (agent) then carries a state, h and c; actors keep it from step to step and zero it
+// when an episode ends.
 #pragma once
 
+#include <optional>
 #include <span>
 
+#include "common/nn/lstm.h"
 #include "common/nn/mlp.h"
 #include "common/nn/parameters.h"
 #include "common/nn/tensor.h"
@@ -26,10 +33,40 @@ class GaussianPolicy {
 
   int obs_size() const { return obs_size_; }
   int act_size() const { return act_size_; }
+  bool recurrent() const { return lstm_.has_value(); }
+  // The LSTM's width (0 when feed-forward), and the floats of state per row: h, then c.
+  int memory_size() const { return recurrent() ? lstm_->hidden() : 0; }
+  int state_size() const { return 2 * memory_size(); }
+  // The output network: the whole mean network when feed-forward, the linear layer after
+  // the LSTM when recurrent.
   nn::Mlp& mean_net() { return mean_; }
   nn::Tensor& log_std() { return log_std_; }
-  // Parameters in snapshot order: the mean network, then log_std (not when squashed).
+  // Parameters in snapshot order: the trunk and the LSTM (recurrent), the mean network, then
+  // log_std (not when squashed).
   void Register(nn::ParameterSet* params);
+
+  // Learner side. The mean for normalised observations x (obs x cols), caching what
+  // BackwardMean needs. Recurrent: x holds `sequences` = cols / steps sequences of `steps`
+  // steps, time-major (step t of sequence s in column t * sequences + s); h0, c0
+  // (memory x sequences) are their initial states and keep (1 x cols, or nullptr) marks with
+  // 0 the steps that start a new episode. Feed-forward policies ignore all four.
+  const nn::Matrix& ForwardMean(const nn::Matrix& x, int steps = 1, const nn::Matrix* h0 = nullptr,
+                                const nn::Matrix* c0 = nullptr, const nn::Matrix* keep = nullptr);
+  // For the last ForwardMean and dL/dmean: adds the parameter gradients.
+  void BackwardMean(const nn::Matrix& dmean);
+  // Recurrent, after ForwardMean: the hidden state entering each column's step (memory x
+  // cols), what the critic sees besides the observation.
+  const nn::Matrix& memory() const { return lstm_->entering_hidden(); }
+  // Recurrent, after ForwardMean: the LSTM's output at each column's step (memory x cols).
+  const nn::Matrix& lstm_output() const { return hs_; }
+
+  // Actor side, recurrent policies: the per-row state that Act carries. Act starts it at
+  // zero when the number of rows changes.
+  void ResetState(int rows);
+  // Zeroes the state of rows [first, first + count): their episodes start again.
+  void ResetRows(int first, int count);
+  // Writes the state, row after row (state_size() floats each: h, then c).
+  void CopyState(std::span<float> out) const;
   int64_t num_weights() const { return num_weights_; }
 
   // Takes the weights and normaliser of a snapshot (sizes checked; false if they differ).
@@ -50,6 +87,10 @@ class GaussianPolicy {
   int obs_size_, act_size_;
   bool squashed_;
   nn::Mlp mean_;
+  std::optional<nn::Mlp> trunk_;  // recurrent only
+  std::optional<nn::Lstm> lstm_;
+  nn::Matrix h_, c_;                            // Act's state, memory x rows
+  nn::Matrix features_, hs_, dhs_, dfeatures_;  // ForwardMean / BackwardMean buffers
   nn::Tensor log_std_;
   int64_t num_weights_ = 0;
   std::vector<float> obs_mean_, obs_inv_std_;

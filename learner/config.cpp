@@ -25,6 +25,14 @@ void ValidateTrainConfig(const TrainConfig& c, const TextProtoFile* file) {
     k.InRange("network.hidden[" + std::to_string(i) + "]", n.hidden(i), 1, 4096);
   k.InRange("network.lstm_size", n.lstm_size(), 0, 4096);
   k.InRange("network.sequence_length", n.sequence_length(), 1, 1024);
+  if (n.lstm_size() > 0 && c.algorithm() == SAC)
+    k.Fail("network.lstm_size",
+           "LSTM policies train with PPO and TPPO; recurrent SAC (configs/csac.pbtxt) is not "
+           "built yet");
+  if (n.lstm_size() > 0 && c.algorithm() != SAC && c.batch_size() < n.sequence_length())
+    k.Fail("batch_size", "is smaller than network.sequence_length (" +
+                             std::to_string(n.sequence_length()) +
+                             "): a minibatch holds whole sequences");
   k.InRange("network.init_log_std", n.init_log_std(), -5, 2);
   const PpoParams& p = c.ppo();
   k.InRange("ppo.clip", p.clip(), 1e-4, 1);

@@ -23,9 +23,10 @@ PpoTrainer::PpoTrainer(const TrainConfig& config, int obs_size, int act_size, ui
       rng_(seed),
       policy_(obs_size, act_size, config.network(), &rng_),
       old_policy_(obs_size, act_size, config.network(), &rng_),
-      critic_(obs_size, Hidden(config.network()), 1, ActivationOf(config.network().activation()),
-              &rng_, 1.0f),
-      obs_stats_(obs_size) {
+      critic_(obs_size + config.network().lstm_size(), Hidden(config.network()), 1,
+              ActivationOf(config.network().activation()), &rng_, 1.0f),
+      obs_stats_(obs_size),
+      unit_(config.network().lstm_size() > 0 ? config.network().sequence_length() : 1) {
   policy_.Register(&params_);
   critic_.Register(&params_);
   adam_ = std::make_unique<nn::Adam>(&params_);
@@ -36,6 +37,67 @@ void PpoTrainer::Reserve(int64_t samples) {
   obs_.reserve(samples * obs_size_);
   actions_.reserve(samples * act_size_);
   for (auto* v : {&logp_, &adv_, &returns_, &values_}) v->reserve(samples);
+  if (policy_.recurrent()) {
+    keep_.reserve(samples);
+    state_.reserve(samples / unit_ * policy_.state_size());
+  }
+}
+
+void PpoTrainer::RecurrentValues(const Fragment& f, std::vector<float>* values,
+                                 std::vector<float>* bootstrap, std::vector<float>* final_value) {
+  const int n = f.agents, steps = f.steps, l = unit_, chunks = steps / l;
+  const int seqs = chunks * n, mem = policy_.memory_size();
+  // Sequence s = c * n + a is agent a's steps [c * l, (c + 1) * l); its step tau sits in
+  // column tau * seqs + s, fragment row (c * l + tau) * n + a.
+  auto row = [&](int tau, int s) { return static_cast<size_t>((s / n) * l + tau) * n + s % n; };
+  nn::Matrix xs(obs_size_, static_cast<Eigen::Index>(l) * seqs), keep(1, xs.cols());
+  h0_.resize(mem, seqs);
+  c0_.resize(mem, seqs);
+  for (int s = 0; s < seqs; ++s) {
+    const float* st = &f.initial_state[static_cast<size_t>(s) * 2 * mem];
+    h0_.col(s) = Eigen::Map<const nn::Vector>(st, mem);
+    c0_.col(s) = Eigen::Map<const nn::Vector>(st + mem, mem);
+    for (int tau = 0; tau < l; ++tau) {
+      xs.col(tau * seqs + s) = x_.col(row(tau, s));
+      keep(0, tau * seqs + s) = tau > 0 && f.dones[row(tau - 1, s)] ? 0.0f : 1.0f;
+    }
+  }
+  policy_.ForwardMean(xs, l, &h0_, &c0_, &keep);
+  z_.resize(obs_size_ + mem, xs.cols());
+  z_.topRows(obs_size_) = xs;
+  z_.bottomRows(mem) = policy_.memory();
+  critic_.Infer(z_, &v_);
+  values->assign(static_cast<size_t>(steps) * n, 0.0f);
+  for (int s = 0; s < seqs; ++s)
+    for (int tau = 0; tau < l; ++tau) (*values)[row(tau, s)] = v_(0, tau * seqs + s);
+  // The bootstrap row enters with the last step's output (zero after a done); an ended
+  // episode's last observation with its step's output.
+  const nn::Matrix& out = policy_.lstm_output();
+  const int finals = static_cast<int>(f.final_obs.size() / obs_size_);
+  nn::Matrix xf;
+  policy_.NormalizeInto(f.final_obs, finals, &xf);
+  z_.resize(obs_size_ + mem, n + finals);
+  for (int a = 0; a < n; ++a) {
+    const int s = (chunks - 1) * n + a;
+    z_.col(a).head(obs_size_) = x_.col(static_cast<size_t>(steps) * n + a);
+    const bool done = f.dones[row(l - 1, s)];
+    z_.col(a).tail(mem) = done ? nn::Vector::Zero(mem) : nn::Vector(out.col((l - 1) * seqs + s));
+  }
+  int k = 0;
+  final_value->assign(static_cast<size_t>(steps) * n, 0.0f);
+  for (int t = 0; t < steps && k < finals; ++t)
+    for (int a = 0; a < n && k < finals; ++a) {
+      if (!f.dones[static_cast<size_t>(t) * n + a]) continue;
+      z_.col(n + k).head(obs_size_) = xf.col(k);
+      z_.col(n + k).tail(mem) = out.col((t % l) * seqs + (t / l) * n + a);
+      ++k;
+    }
+  critic_.Infer(z_, &v_);
+  bootstrap->resize(n);
+  for (int a = 0; a < n; ++a) (*bootstrap)[a] = v_(0, a);
+  k = 0;
+  for (size_t i = 0; i < final_value->size() && k < finals; ++i)
+    if (f.dones[i]) (*final_value)[i] = v_(0, n + k++);
 }
 
 void PpoTrainer::Add(const Fragment& f) {
@@ -47,29 +109,48 @@ void PpoTrainer::Add(const Fragment& f) {
   const auto stats = Snapshot();
   policy_.SetNormalizer(stats->obs_mean, stats->obs_inv_std);
   policy_.NormalizeInto(f.obs, static_cast<int>(rows), &x_);
-  critic_.Infer(x_, &v_);
   const size_t base = size_;
   const size_t samples = static_cast<size_t>(steps) * n;
+  // The critic's values of every step and the bootstrap row, (t, a) order, and of the ended
+  // episodes' last observations, at their done entries.
+  std::vector<float> step_value, bootstrap, final_value;
+  if (policy_.recurrent()) {
+    RecurrentValues(f, &step_value, &bootstrap, &final_value);
+  } else {
+    critic_.Infer(x_, &v_);
+    step_value.assign(v_.data(), v_.data() + samples);
+    bootstrap.assign(v_.data() + samples, v_.data() + rows);
+    final_value.assign(samples, 0.0f);
+    const int finals = static_cast<int>(f.final_obs.size() / obs_size_);
+    if (finals > 0) {
+      nn::Matrix xf, vf;
+      policy_.NormalizeInto(f.final_obs, finals, &xf);
+      critic_.Infer(xf, &vf);
+      int k = 0;
+      for (size_t i = 0; i < samples && k < finals; ++i)
+        if (f.dones[i]) final_value[i] = vf(0, k++);
+    }
+  }
   obs_.resize((base + samples) * obs_size_);
   actions_.resize((base + samples) * act_size_);
   for (auto* v : {&logp_, &adv_, &returns_, &values_}) v->resize(base + samples);
-  // Values of the ended episodes' last observations, in (t, a) order of the done entries.
-  const int finals = static_cast<int>(f.final_obs.size() / obs_size_);
-  std::vector<float> final_value(samples, 0.0f);
-  if (finals > 0) {
-    nn::Matrix xf, vf;
-    policy_.NormalizeInto(f.final_obs, finals, &xf);
-    critic_.Infer(xf, &vf);
-    int k = 0;
-    for (size_t i = 0; i < samples && k < finals; ++i)
-      if (f.dones[i]) final_value[i] = vf(0, k++);
+  if (policy_.recurrent()) {
+    keep_.resize(base + samples);
+    const size_t per_unit = policy_.state_size(), chunks = steps / unit_;
+    state_.resize((base + samples) / unit_ * per_unit);
+    // Buffer unit base / unit_ + a * chunks + c is agent a's chunk c.
+    for (int a = 0; a < n; ++a)
+      for (size_t c = 0; c < chunks; ++c)
+        std::copy_n(&f.initial_state[(c * n + a) * per_unit], per_unit,
+                    &state_[(base / unit_ + a * chunks + c) * per_unit]);
   }
   // Buffer rows are agent-major (all steps of agent 0, then agent 1, ...): GAE runs over
   // contiguous rows.
   std::vector<float> rewards(steps), values(steps + 1), adv(steps), ret(steps), fin(steps);
   std::vector<unsigned char> dones(steps);
   for (int a = 0; a < n; ++a) {
-    for (int t = 0; t <= steps; ++t) values[t] = v_(0, static_cast<size_t>(t) * n + a);
+    for (int t = 0; t < steps; ++t) values[t] = step_value[static_cast<size_t>(t) * n + a];
+    values[steps] = bootstrap[a];
     for (int t = 0; t < steps; ++t) {
       const size_t src = static_cast<size_t>(t) * n + a;
       rewards[t] = f.rewards[src];
@@ -87,6 +168,7 @@ void PpoTrainer::Add(const Fragment& f) {
       adv_[dst] = adv[t];
       returns_[dst] = ret[t];
       values_[dst] = values[t];
+      if (policy_.recurrent()) keep_[dst] = t % unit_ > 0 && dones[t - 1] ? 0.0f : 1.0f;
     }
   }
   size_ += samples;
@@ -114,38 +196,28 @@ UpdateStats PpoTrainer::Update(double progress) {
       config_.schedule() == LINEAR ? nn::Schedule::kLinear : nn::Schedule::kConstant,
       config_.learning_rate(), static_cast<int64_t>(progress * 1e9), 1000000000);
   s.learning_rate = lr;
-  const int batch = std::min<int64_t>(config_.batch_size(), n);
+  // Minibatches of whole units (sequences when recurrent, single samples otherwise).
+  const int64_t units = n / unit_;
+  const int mb_units =
+      static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(config_.batch_size(), n) / unit_));
+  const int batch = mb_units * unit_;
   const float beta = config_.ppo().entropy_coef();
-  order_.resize(n);
+  order_.resize(units);
   std::iota(order_.begin(), order_.end(), 0);
-  const Eigen::Map<const nn::Matrix> obs(obs_.data(), obs_size_, n);
-  const Eigen::Map<const nn::Matrix> acts(actions_.data(), act_size_, n);
   int minibatches = 0;
   for (int epoch = 0; epoch < config_.ppo().epochs(); ++epoch) {
-    for (int64_t i = n - 1; i > 0; --i) std::swap(order_[i], order_[rng_.Below(i + 1)]);
-    for (int64_t start = 0; start + batch <= n; start += batch) {
-      x_.resize(obs_size_, batch);
-      a_.resize(act_size_, batch);
-      for (auto* v :
-           {&mb_logp_old_, &mb_adv_, &mb_ret_, &mb_val_, &dlogp_, &dkl_, &dvalue_, &mb_v_})
-        v->resize(batch);
-      for (int j = 0; j < batch; ++j) {
-        const int k = order_[start + j];
-        x_.col(j) = obs.col(k);
-        a_.col(j) = acts.col(k);
-        mb_logp_old_[j] = logp_[k];
-        mb_adv_[j] = adv_[k];
-        mb_ret_[j] = returns_[k];
-        mb_val_[j] = values_[k];
-      }
+    for (int64_t i = units - 1; i > 0; --i) std::swap(order_[i], order_[rng_.Below(i + 1)]);
+    for (int64_t start = 0; start + mb_units <= units; start += mb_units) {
+      Gather(start, mb_units);
       // Policy.
-      const nn::Matrix& mean = policy_.mean_net().Forward(x_);
+      const bool rnn = policy_.recurrent();
+      const nn::Matrix& mean = policy_.ForwardMean(x_, unit_, &h0_, &c0_, &keep_mb_);
       ls_ = policy_.log_std().value.col(0);
       nn::GaussianLogProb(mean, ls_, a_, &logp_new_);
       const std::span<const float> logp_new(logp_new_.data(), batch);
       PolicyLossTerms terms;
       if (tppo) {
-        old_policy_.mean_net().Infer(x_, &old_mean_);
+        old_mean_ = old_policy_.ForwardMean(x_, unit_, &h0_, &c0_, &keep_mb_);
         old_ls_ = old_policy_.log_std().value.col(0);
         nn::GaussianKl(old_mean_, old_ls_, mean, ls_, &kl_);
         terms = TppoPolicyLoss(
@@ -164,10 +236,15 @@ UpdateStats PpoTrainer::Update(double progress) {
       }
       const float entropy = nn::GaussianEntropy(ls_);
       nn::GaussianEntropyBackward(ls_, -beta, &dls_);  // loss term -beta * H
-      policy_.mean_net().Backward(dmean_);
+      policy_.BackwardMean(dmean_);
       policy_.log_std().grad.col(0) += dls_;
       // Critic.
-      const nn::Matrix& v = critic_.Forward(x_);
+      if (rnn) {
+        z_.resize(obs_size_ + policy_.memory_size(), batch);
+        z_.topRows(obs_size_) = x_;
+        z_.bottomRows(policy_.memory_size()) = policy_.memory();
+      }
+      const nn::Matrix& v = critic_.Forward(rnn ? z_ : x_);
       for (int j = 0; j < batch; ++j) mb_v_[j] = v(0, j);
       const float vloss = ValueLoss(mb_v_, mb_val_, mb_ret_, config_.ppo().clip_value(),
                                     config_.ppo().clip(), dvalue_);
@@ -199,10 +276,48 @@ UpdateStats PpoTrainer::Update(double progress) {
       *v *= inv;
   }
   size_ = 0;
-  obs_.clear(), actions_.clear(), logp_.clear(), adv_.clear(), returns_.clear(), values_.clear();
+  for (auto* v : {&obs_, &actions_, &logp_, &adv_, &returns_, &values_, &keep_, &state_})
+    v->clear();
   ++version_;
   ++updates_;
   return s;
+}
+
+void PpoTrainer::Gather(int64_t start, int units) {
+  // Step tau of unit j of the minibatch goes to column tau * units + j (time-major).
+  const int cols = units * unit_;
+  const Eigen::Map<const nn::Matrix> obs(obs_.data(), obs_size_, size_);
+  const Eigen::Map<const nn::Matrix> acts(actions_.data(), act_size_, size_);
+  x_.resize(obs_size_, cols);
+  a_.resize(act_size_, cols);
+  for (auto* v : {&mb_logp_old_, &mb_adv_, &mb_ret_, &mb_val_, &dlogp_, &dkl_, &dvalue_, &mb_v_})
+    v->resize(cols);
+  const bool rnn = policy_.recurrent();
+  const int mem = policy_.memory_size();
+  if (rnn) {
+    h0_.resize(mem, units);
+    c0_.resize(mem, units);
+    keep_mb_.resize(1, cols);
+  }
+  for (int j = 0; j < units; ++j) {
+    const int64_t u = order_[start + j];
+    if (rnn) {
+      const float* st = &state_[static_cast<size_t>(u) * 2 * mem];
+      h0_.col(j) = Eigen::Map<const nn::Vector>(st, mem);
+      c0_.col(j) = Eigen::Map<const nn::Vector>(st + mem, mem);
+    }
+    for (int tau = 0; tau < unit_; ++tau) {
+      const int64_t k = u * unit_ + tau;
+      const int c = tau * units + j;
+      x_.col(c) = obs.col(k);
+      a_.col(c) = acts.col(k);
+      mb_logp_old_[c] = logp_[k];
+      mb_adv_[c] = adv_[k];
+      mb_ret_[c] = returns_[k];
+      mb_val_[c] = values_[k];
+      if (rnn) keep_mb_(0, c) = keep_[k];
+    }
+  }
 }
 
 std::shared_ptr<PolicySnapshot> PpoTrainer::Snapshot() const {

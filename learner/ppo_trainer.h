@@ -1,6 +1,12 @@
 // PPO and TPPO training state and update: the shared Gaussian policy, the critic, Adam, the
 // observation normaliser and the on-policy buffer. The losses are in ppo.h; this is the
 // loop that chains them through the networks.
+//
+// Recurrent policies (network.lstm_size > 0) train on sequences of network.sequence_length
+// steps, each starting from the state the actor stored when it collected it (truncated
+// back-propagation through time); minibatches hold batch_size / sequence_length whole
+// sequences. The critic sees the observation and the policy's hidden state entering the
+// step (no gradient flows from the critic into the policy).
 #pragma once
 
 #include <memory>
@@ -48,6 +54,12 @@ class PpoTrainer : public Trainer {
 
  private:
   void Reserve(int64_t samples);
+  // Recurrent Add: the critic's values of every step (steps x agents, in the fragment's
+  // (t, a) order), of the bootstrap row and of the ended episodes' last observations.
+  void RecurrentValues(const Fragment& f, std::vector<float>* values, std::vector<float>* bootstrap,
+                       std::vector<float>* final_value);
+  // Gathers minibatch columns for units order_[start, start + units).
+  void Gather(int64_t start, int units);
 
   TrainConfig config_;
   int obs_size_, act_size_;
@@ -59,11 +71,15 @@ class PpoTrainer : public Trainer {
   RunningStats obs_stats_;
   int64_t version_ = 0, updates_ = 0;
 
-  // The on-policy buffer, one row per sample.
+  // Steps per training unit: sequence_length when recurrent, else 1.
+  int unit_;
+  // The on-policy buffer, one row per sample; the rows of a unit are contiguous.
   int64_t size_ = 0;
   std::vector<float> obs_, actions_, logp_, adv_, returns_, values_;
+  std::vector<float> keep_;   // recurrent: 0 where a new episode starts inside a unit
+  std::vector<float> state_;  // recurrent: each unit's initial state (h, then c)
   // Scratch.
-  nn::Matrix x_, a_, v_, dmean_, dmean_kl_, dv_, old_mean_;
+  nn::Matrix x_, a_, v_, dmean_, dmean_kl_, dv_, old_mean_, z_, h0_, c0_, keep_mb_;
   nn::Vector logp_new_, kl_, ls_, dls_, old_ls_, dlogp_vec_, dkl_vec_;
   std::vector<float> dlogp_, dkl_, dvalue_, mb_logp_old_, mb_adv_, mb_ret_, mb_val_, mb_v_;
   std::vector<int> order_;

@@ -24,9 +24,16 @@ namespace {
 // Intake validation: what a fragment must satisfy before it reaches the buffer.
 struct Intake {
   std::map<std::string, int64_t> rejected;
-  std::string Check(const Fragment& f, int obs_size, int act_size, int64_t version, int max_lag) {
+  std::string Check(const Fragment& f, int obs_size, int act_size, const Network& net,
+                    int64_t version, int max_lag) {
     const size_t n = static_cast<size_t>(f.steps) * f.agents;
+    // Recurrent policies: whole sequences, each with its initial state (h and c per agent).
+    const int seq = net.lstm_size() > 0 ? net.sequence_length() : 0;
+    const size_t state = seq > 0 ? static_cast<size_t>(f.steps / seq) * f.agents * 2 *
+                                       static_cast<size_t>(net.lstm_size())
+                                 : 0;
     if (f.steps <= 0 || f.agents <= 0 || f.obs_size != obs_size || f.act_size != act_size ||
+        (seq > 0 && f.steps % seq != 0) || f.initial_state.size() != state ||
         f.obs.size() != (n + f.agents) * obs_size || f.actions.size() != n * act_size ||
         f.logp.size() != n || f.rewards.size() != n || f.dones.size() != n ||
         f.final_obs.size() !=
@@ -36,7 +43,7 @@ struct Intake {
       return std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); });
     };
     if (!finite(f.obs) || !finite(f.actions) || !finite(f.logp) || !finite(f.rewards) ||
-        !finite(f.final_obs))
+        !finite(f.final_obs) || !finite(f.initial_state))
       return "non-finite";
     if (version - f.policy_version > max_lag) return "policy-lag";
     return "";
@@ -77,7 +84,11 @@ LocalRunResult TrainLocal(const TrainConfig& config, const Scenario& scenario,
   const bool files = !opt.run_dir.empty();
   const int64_t total = opt.steps;
   if (files) std::filesystem::create_directories(opt.run_dir);
-  const int obs_size = ObservationSize(scenario), act_size = 3;
+  int obs_size = ObservationSize(scenario), act_size = 3;
+  if (opt.make_env) {
+    const std::unique_ptr<VectorEnv> probe = opt.make_env(0);
+    obs_size = probe->obs_size(), act_size = probe->act_size();
+  }
   const std::unique_ptr<Trainer> owned = MakeTrainer(config, obs_size, act_size, config.seed());
   Trainer& trainer = *owned;
   int64_t steps = 0, episodes = 0;
@@ -123,9 +134,11 @@ LocalRunResult TrainLocal(const TrainConfig& config, const Scenario& scenario,
   Rng ids(config.seed() * 7919 + 17);
   for (int i = 0; i < opt.actors; ++i) {
     const uint64_t incarnation = ids.Next();
-    actors.push_back(std::make_unique<Actor>(scenario, config, incarnation,
-                                             config.seed() * 1000003ULL + i * 7877ULL + steps,
-                                             &transport));
+    const uint64_t seed = config.seed() * 1000003ULL + i * 7877ULL + steps;
+    actors.push_back(
+        opt.make_env
+            ? std::make_unique<Actor>(opt.make_env(seed), config, incarnation, seed, &transport)
+            : std::make_unique<Actor>(scenario, config, incarnation, seed, &transport));
   }
   for (auto& a : actors) threads.emplace_back([&a, &actor_stop] { a->Run(actor_stop); });
 
@@ -159,7 +172,7 @@ LocalRunResult TrainLocal(const TrainConfig& config, const Scenario& scenario,
   while (steps < total && !(opt.stop && opt.stop->load())) {
     Fragment f;
     if (!transport.Take(&f, std::chrono::milliseconds(200))) continue;
-    const std::string why = intake.Check(f, obs_size, act_size, trainer.version(),
+    const std::string why = intake.Check(f, obs_size, act_size, config.network(), trainer.version(),
                                          config.synchronous() ? 0 : config.max_policy_lag());
     if (!why.empty()) {
       ++intake.rejected[why];

@@ -4,10 +4,13 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "common/env.h"
 #include "idl/scenario.pb.h"
 #include "idl/train_config.pb.h"
 
@@ -20,6 +23,8 @@ struct LocalRunOptions {
   bool resume = false;                      // continue from run_dir's newest checkpoint
   bool quiet = false;                       // no progress lines
   const std::atomic<bool>* stop = nullptr;  // set to end the run early (Ctrl-C)
+  // Tests: each actor steps make_env(seed) instead of the scenario's worlds.
+  std::function<std::unique_ptr<VectorEnv>(uint64_t seed)> make_env;
 };
 
 struct LocalRunResult {

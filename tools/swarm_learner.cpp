@@ -100,13 +100,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "swarm_learner: %s\n", e.what());
     return 1;
   }
-  if (config.network().lstm_size() > 0) {
-    std::fprintf(stderr,
-                 "swarm_learner: %s: LSTM policies are not available in this build "
-                 "yet\n",
-                 opt.config.c_str());
-    return 1;
-  }
   if (opt.has_seed) config.set_seed(opt.seed);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);

@@ -173,6 +173,7 @@ int main(int argc, char** argv) {
   const int64_t all_steps = static_cast<int64_t>(opt.episodes) * scenario.episode_steps();
   for (int e = 0; e < opt.episodes; ++e) {
     if (e > 0) world.Reset();
+    if (policy && policy->recurrent()) policy->ResetState(n);  // memory starts empty
     swarm::ReplayEpisode* ep = nullptr;
     if (!opt.replay.empty()) {
       ep = replay.add_episodes();

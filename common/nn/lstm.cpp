@@ -40,34 +40,50 @@ void Lstm::Cell(Eigen::Ref<Matrix> gates, const Eigen::Ref<const Matrix>& c_prev
   h.array() = o * tanh_c.array();
 }
 
-void Lstm::Forward(const Matrix& xs, int steps, const Matrix& h0, const Matrix& c0, Matrix* hs) {
+void Lstm::Forward(const Matrix& xs, int steps, const Matrix& h0, const Matrix& c0, Matrix* hs,
+                   const Matrix* keep) {
   const Eigen::Index n = hidden();
   if (steps <= 0 || xs.cols() % steps != 0)
     throw std::invalid_argument("Lstm::Forward: xs columns must be steps * batch");
+  if (keep != nullptr && (keep->rows() != 1 || keep->cols() != xs.cols()))
+    throw std::invalid_argument("Lstm::Forward: keep must be 1 x steps * batch");
   const Eigen::Index batch = xs.cols() / steps;
   steps_ = steps;
   batch_ = batch;
   EnsureShape(xs.rows(), xs.cols(), &xs_);
   xs_ = xs;
-  EnsureShape(n, batch, &c0_);
-  c0_ = c0;
+  EnsureShape(1, xs.cols(), &keep_);
+  if (keep != nullptr) {
+    keep_ = *keep;
+  } else {
+    keep_.setOnes();
+  }
   EnsureShape(n, xs.cols(), &h_prev_);
+  EnsureShape(n, xs.cols(), &c_prev_);
   EnsureShape(4 * n, xs.cols(), &gates_);
   EnsureShape(n, xs.cols(), &c_);
   EnsureShape(n, xs.cols(), &tanh_c_);
   EnsureShape(n, xs.cols(), hs);
   // The input half of every step's gates in one product.
   GemmBias(wx.value, xs, bias.value.col(0), gates_);
-  h_prev_.leftCols(batch) = h0;
   for (int t = 0; t < steps; ++t) {
     const Eigen::Index col = t * batch;
+    const auto mask = keep_.row(0).segment(col, batch).array();
+    auto h_prev = h_prev_.middleCols(col, batch);
+    auto c_prev = c_prev_.middleCols(col, batch);
+    if (t == 0) {
+      h_prev = h0;
+      c_prev = c0;
+    } else {
+      h_prev = hs->middleCols(col - batch, batch);
+      c_prev = c_.middleCols(col - batch, batch);
+    }
+    h_prev.array().rowwise() *= mask;
+    c_prev.array().rowwise() *= mask;
     auto gates_t = gates_.middleCols(col, batch);
-    Gemm(wh.value, false, h_prev_.middleCols(col, batch), false, /*accumulate=*/true, gates_t);
-    const Eigen::Ref<const Matrix> c_prev =
-        t == 0 ? c0_.leftCols(batch) : c_.middleCols(col - batch, batch);
+    Gemm(wh.value, false, h_prev, false, /*accumulate=*/true, gates_t);
     Cell(gates_t, c_prev, c_.middleCols(col, batch), tanh_c_.middleCols(col, batch),
          hs->middleCols(col, batch));
-    if (t + 1 < steps) h_prev_.middleCols(col + batch, batch) = hs->middleCols(col, batch);
   }
 }
 
@@ -78,21 +94,18 @@ void Lstm::Backward(const Matrix& dhs, Matrix* dxs) {
   EnsureShape(n, batch, &dh_);
   EnsureShape(n, batch, &dc_);
   dc_.setZero();
+  dh_.setZero();
   for (int t = steps_; t-- > 0;) {
     const Eigen::Index col = t * batch;
-    // dh_ holds W_h^T dgates_{t+1} from the step after (nothing after the last step).
-    if (t + 1 == steps_) {
-      dh_ = dhs.middleCols(col, batch);
-    } else {
-      dh_ += dhs.middleCols(col, batch);
-    }
+    // dh_ and dc_ hold what flows back from the step after (nothing after the last step).
+    dh_ += dhs.middleCols(col, batch);
     const auto gates = gates_.middleCols(col, batch);
     const auto i = gates.middleRows(0, n).array();
     const auto f = gates.middleRows(n, n).array();
     const auto g = gates.middleRows(2 * n, n).array();
     const auto o = gates.middleRows(3 * n, n).array();
     const auto tanh_c = tanh_c_.middleCols(col, batch).array();
-    const auto c_prev = (t == 0 ? c0_.leftCols(batch) : c_.middleCols(col - batch, batch)).array();
+    const auto c_prev = c_prev_.middleCols(col, batch).array();
     auto dgates = dgates_.middleCols(col, batch);
     const auto dh = dh_.array();
     auto dc = dc_.array();
@@ -101,8 +114,14 @@ void Lstm::Backward(const Matrix& dhs, Matrix* dxs) {
     dgates.middleRows(n, n).array() = dc * c_prev * f * (1.0f - f);
     dgates.middleRows(2 * n, n).array() = dc * i * (1.0f - g.square());
     dgates.middleRows(3 * n, n).array() = dh * tanh_c * o * (1.0f - o);
+    // Into step t - 1, unless the state was reset before step t.
+    const auto mask = keep_.row(0).segment(col, batch).array();
     dc *= f;
-    if (t > 0) Gemm(wh.value, true, dgates, false, /*accumulate=*/false, dh_);
+    dc.rowwise() *= mask;
+    if (t > 0) {
+      Gemm(wh.value, true, dgates, false, /*accumulate=*/false, dh_);
+      dh_.array().rowwise() *= mask;
+    }
   }
   Gemm(dgates_, false, xs_, true, /*accumulate=*/true, wx.grad);
   Gemm(dgates_, false, h_prev_, true, /*accumulate=*/true, wh.grad);

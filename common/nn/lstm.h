@@ -21,10 +21,17 @@ class Lstm {
 
   // xs: in x (steps*B), time-major (columns [t*B, (t+1)*B) are step t); h0, c0: hidden x B.
   // Writes hs: hidden x (steps*B), h_t in step t's columns. Caches what Backward needs.
-  void Forward(const Matrix& xs, int steps, const Matrix& h0, const Matrix& c0, Matrix* hs);
+  // `keep`, when given, is 1 x (steps*B) of 0 or 1: a 0 in step t's column b starts a new
+  // episode there, the state entering step t (h_{t-1}, c_{t-1}, or h0, c0) taken as zero.
+  void Forward(const Matrix& xs, int steps, const Matrix& h0, const Matrix& c0, Matrix* hs,
+               const Matrix* keep = nullptr);
   // For the last Forward and dL/dhs: adds the parameter gradients and writes dL/dxs unless
-  // dxs is nullptr. The sequence is the truncation window: nothing flows into h0 or c0.
+  // dxs is nullptr. The sequence is the truncation window: nothing flows into h0 or c0, nor
+  // back across a reset.
   void Backward(const Matrix& dhs, Matrix* dxs = nullptr);
+  // After Forward: the hidden state that entered each step (hidden x steps*B, resets
+  // applied), i.e. h_{t-1} in step t's columns and h0 in step 0's.
+  const Matrix& entering_hidden() const { return h_prev_; }
   // One inference step for x of in x B: h and c (hidden x B) are updated in place. No heap
   // allocation while the batch size stays the same.
   void Step(const Matrix& x, Matrix* h, Matrix* c);
@@ -42,8 +49,9 @@ class Lstm {
   Eigen::Index batch_ = 0;
   // Forward's cache, reused from call to call.
   Matrix xs_;      // in x TB
-  Matrix h_prev_;  // hidden x TB: h_{t-1} in step t's columns (h0 for t = 0)
-  Matrix c0_;      // hidden x B
+  Matrix h_prev_;  // hidden x TB: h_{t-1} in step t's columns (h0 for t = 0), reset applied
+  Matrix c_prev_;  // hidden x TB: the same for the cell state
+  Matrix keep_;    // 1 x TB: the reset mask (all ones without one)
   Matrix gates_;   // 4H x TB, after their nonlinearities
   Matrix c_;       // hidden x TB
   Matrix tanh_c_;  // hidden x TB

@@ -6,8 +6,8 @@
 namespace swarm::nn {
 
 Mlp::Mlp(int in, std::vector<int> hidden, int out, Activation hidden_activation, Rng* rng,
-         float output_gain)
-    : activation_(hidden_activation) {
+         float output_gain, bool activate_output)
+    : activation_(hidden_activation), activate_output_(activate_output) {
   int width = in;
   for (int h : hidden) {
     if (h <= 0) throw std::invalid_argument("Mlp: hidden widths must be positive");
@@ -16,7 +16,7 @@ Mlp::Mlp(int in, std::vector<int> hidden, int out, Activation hidden_activation,
   }
   layers_.emplace_back(width, out, rng, output_gain);
   output_.resize(layers_.size());
-  grad_.resize(layers_.size() - 1);
+  grad_.resize(layers_.size());
   infer_.resize(layers_.size() - 1);
 }
 
@@ -52,7 +52,7 @@ const Matrix& Mlp::Forward(const Matrix& x) {
   const Matrix* layer_in = &input_;
   for (size_t l = 0; l < layers_.size(); ++l) {
     layers_[l].Forward(*layer_in, &output_[l]);
-    if (l + 1 < layers_.size()) Activate(&output_[l]);
+    if (Activated(l)) Activate(&output_[l]);
     layer_in = &output_[l];
   }
   return output_.back();
@@ -60,6 +60,12 @@ const Matrix& Mlp::Forward(const Matrix& x) {
 
 void Mlp::Backward(const Matrix& dy, Matrix* dx) {
   const Matrix* grad_out = &dy;
+  if (activate_output_) {
+    EnsureShape(dy.rows(), dy.cols(), &grad_.back());
+    grad_.back() = dy;
+    ActivationBackward(output_.back(), &grad_.back());
+    grad_out = &grad_.back();
+  }
   for (size_t l = layers_.size(); l-- > 0;) {
     const Matrix& layer_in = l == 0 ? input_ : output_[l - 1];
     Matrix* grad_in = l == 0 ? dx : &grad_[l - 1];
@@ -79,6 +85,7 @@ void Mlp::Infer(const Matrix& x, Matrix* y) {
     layer_in = &infer_[l];
   }
   layers_.back().Forward(*layer_in, y);
+  if (activate_output_) Activate(y);
 }
 
 void Mlp::Register(ParameterSet* params) {

@@ -16,9 +16,11 @@ enum class Activation { kTanh, kRelu, kIdentity };
 class Mlp {
  public:
   // Hidden layers get orthogonal weights with gain sqrt(2), the output layer output_gain
-  // (0.01 for a policy mean, 1 for a value head, as in the PPO implementations).
+  // (0.01 for a policy mean, 1 for a value head, as in the PPO implementations). With
+  // `activate_output` the output layer gets the hidden activation too (a trunk feeding an
+  // LSTM).
   Mlp(int in, std::vector<int> hidden, int out, Activation hidden_activation, Rng* rng,
-      float output_gain = 1.0f);
+      float output_gain = 1.0f, bool activate_output = false);
 
   // Returns the out x B output for x of in x B and caches what Backward needs (including a
   // copy of x). The reference stays valid until the next Forward.
@@ -43,13 +45,17 @@ class Mlp {
   // dz = da * f'(z), with f'(z) written in terms of a = f(z).
   void ActivationBackward(const Matrix& a, Matrix* grad) const;
 
+  // Whether layer l's output goes through the activation.
+  bool Activated(size_t l) const { return l + 1 < layers_.size() || activate_output_; }
+
   std::vector<Dense> layers_;
   Activation activation_;
+  bool activate_output_;
   // Buffers reused from call to call: no allocation while the batch size stays the same.
   // None of them are shared between Forward/Backward and Infer.
   Matrix input_;                // Forward's x
   std::vector<Matrix> output_;  // output_[l]: layer l's output after its activation
-  std::vector<Matrix> grad_;    // grad_[l]: dL/d(output_[l]), l < last
+  std::vector<Matrix> grad_;    // grad_[l]: dL/d(output_[l]) (pre-activation for the last)
   std::vector<Matrix> infer_;   // Infer's hidden outputs
 };
 

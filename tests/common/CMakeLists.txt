@@ -1,2 +1,3 @@
 swarm_test(text_proto_test text_proto_test.cpp swarm_common)
 add_subdirectory(nn)
+swarm_test(policy_test policy_test.cpp swarm_policy)

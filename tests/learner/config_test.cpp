@@ -46,7 +46,10 @@ TEST(TrainConfig, ShippedConfigsLoadWithThePapersValues) {
   EXPECT_EQ(cppo.network().hidden_size(), 3);  // Table 8
   EXPECT_EQ(cppo.network().hidden(0), 128);
   EXPECT_GT(cppo.network().lstm_size(), 0);
-  EXPECT_EQ(LoadTrainConfig(dir + "csac.pbtxt").network().hidden_size(), 2);
+  // csac carries Table 8's network, but recurrent SAC is refused, by line and field.
+  const std::string csac = ErrorOf(dir + "csac.pbtxt");
+  EXPECT_NE(csac.find("csac.pbtxt:"), std::string::npos) << csac;
+  EXPECT_NE(csac.find("network.lstm_size"), std::string::npos) << csac;
   EXPECT_EQ(LoadTrainConfig(dir + "tppo.pbtxt").algorithm(), TPPO);
 }
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "learner/config.h"
+#include "tests/common/cue_env.h"
 #include "tools/local_run.h"
 #include "world/scenario.h"
 #include "world/world.h"
@@ -69,6 +70,9 @@ LocalRunResult Train(const std::string& config_file, int64_t steps) {
 // agent-steps PPO 287.1 and TPPO 303.1 (asynchronous runs: PPO 296-300, TPPO 284-286).
 // The bar is random + 25, about 10%.
 constexpr double kMargin = 25.0;
+// The cue-recall task: agent-steps, and the bars (see TrainCue).
+constexpr int64_t kCueSteps = 400000;
+constexpr double kCueFeedForwardBar = 2.0, kCueLstmBar = 13.0;
 
 // Trains with `config_file` and checks the last MCR against a random policy's.
 void ExpectBeatsRandom(const char* name, const std::string& config_file) {
@@ -107,6 +111,48 @@ TEST(Learning, SacBeatsRandom) {
   std::printf("SAC: random %.1f, learned %.1f after %lld steps\n", random, learned,
               static_cast<long long>(r.steps));
   EXPECT_GT(learned, random + kMargin);
+}
+
+// Memory: the LSTM policy (configs/ppo.pbtxt's PPO with a 32-unit LSTM, 4-step sequences)
+// learns the cue-recall task of tests/common/cue_env.h with 16-step episodes: three
+// sequences in four start after the cue and learn only through the initial state the actor
+// stored. Measured (synchronous, reproducible): LSTM 15.65 of 16; the same with zero
+// initial states in training 9.42; feed-forward 0.77 (it cannot pass about 1).
+LocalRunResult TrainCue(bool lstm) {
+  TrainConfig c = LoadTrainConfig(std::string(SWARM_SOURCE_DIR) + "/configs/ppo.pbtxt");
+  c.mutable_network()->clear_hidden();
+  c.mutable_network()->add_hidden(32);
+  if (lstm) {
+    c.mutable_network()->set_lstm_size(32);
+    c.mutable_network()->set_sequence_length(4);
+  } else {
+    c.mutable_network()->add_hidden(32);
+  }
+  c.set_time_horizon(64);
+  c.set_buffer_size(2 * 16 * 64);  // 2 actors x 16 worlds x 64 steps
+  c.set_batch_size(512);
+  c.set_learning_rate(0.003f);
+  c.set_synchronous(true);
+  c.mutable_ppo()->set_epochs(4);
+  LocalRunOptions o;
+  o.actors = 2;
+  o.steps = kCueSteps;
+  o.quiet = true;
+  o.make_env = [](uint64_t seed) { return std::make_unique<testing::CueEnv>(16, 16, seed); };
+  return TrainLocal(c, Small(), o);
+}
+
+TEST(Learning, LstmRemembersWhatFeedForwardCannot) {
+  const LocalRunResult ff = TrainCue(false), rnn = TrainCue(true);
+  ASSERT_TRUE(ff.ok) << ff.error;
+  ASSERT_TRUE(rnn.ok) << rnn.error;
+  const double ff_mcr = LastMcr(ff, 5), rnn_mcr = LastMcr(rnn, 5);
+  std::printf(
+      "cue recall, 16-step episodes (best 16): feed-forward %.2f, LSTM %.2f after %lld "
+      "steps\n",
+      ff_mcr, rnn_mcr, static_cast<long long>(rnn.steps));
+  EXPECT_LT(ff_mcr, kCueFeedForwardBar);
+  EXPECT_GT(rnn_mcr, kCueLstmBar);
 }
 
 }  // namespace

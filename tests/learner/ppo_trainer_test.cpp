@@ -7,7 +7,10 @@
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "actor/actor.h"
 #include "learner/checkpoint.h"
@@ -60,6 +63,7 @@ std::vector<Fragment> Record(const TrainConfig& config, int count) {
 }
 
 TEST(Trainer, ResumeFromCheckpointIsBitIdentical) {
+  std::vector<std::pair<std::string, TrainConfig>> cases;
   for (Algorithm algorithm : {PPO, TPPO, SAC}) {
     TrainConfig config = SmallConfig(algorithm);
     if (algorithm == SAC) {
@@ -67,6 +71,13 @@ TEST(Trainer, ResumeFromCheckpointIsBitIdentical) {
       config.mutable_sac()->set_steps_per_update(64);
       config.set_batch_size(64);
     }
+    cases.emplace_back(Algorithm_Name(algorithm), config);
+  }
+  TrainConfig lstm = SmallConfig(TPPO);  // recurrent, with the old policy's KL too
+  lstm.mutable_network()->set_lstm_size(16);
+  lstm.mutable_network()->set_sequence_length(8);
+  cases.emplace_back("TPPO+LSTM", lstm);
+  for (const auto& [algorithm, config] : cases) {
     const int n = 4;
     const std::vector<Fragment> fragments = Record(config, n + 1);
     const int obs = ObservationSize(Small());

@@ -104,6 +104,52 @@ TEST(Lstm, GradientOfTheLastStepOnlyReachesBackThroughTime) {
   EXPECT_TRUE(CheckGradient(loss, &xs, dxs));
 }
 
+// A 0 in the reset mask starts that sequence afresh: the steps after it equal a Forward that
+// begins there from a zero state, and no gradient crosses it.
+TEST(Lstm, ResetMaskStartsASequenceAfreshAndStopsTheGradient) {
+  Rng rng(7);
+  const int in = 3, hidden = 4, batch = 2, steps = 6, reset_at = 3;
+  Lstm lstm(in, hidden, &rng);
+  lstm.bias.value += RandomMatrix(4 * hidden, 1, &rng, 0.3);
+  Matrix xs = RandomMatrix(in, steps * batch, &rng);
+  const Matrix h0 = RandomMatrix(hidden, batch, &rng, 0.5), c0 = RandomMatrix(hidden, batch, &rng);
+  Matrix keep = Matrix::Ones(1, steps * batch);
+  keep(0, reset_at * batch + 1) = 0;  // sequence 1 starts a new episode at step 3
+  Matrix hs;
+  lstm.Forward(xs, steps, h0, c0, &hs, &keep);
+  // Sequence 1 from step 3 on equals a fresh run over its last three inputs.
+  const int rest = steps - reset_at;
+  Matrix tail(in, rest);
+  for (int t = 0; t < rest; ++t) tail.col(t) = xs.col((reset_at + t) * batch + 1);
+  Lstm copy = lstm;
+  Matrix fresh;
+  copy.Forward(tail, rest, Matrix::Zero(hidden, 1), Matrix::Zero(hidden, 1), &fresh);
+  for (int t = 0; t < rest; ++t)
+    EXPECT_LT((hs.col((reset_at + t) * batch + 1) - fresh.col(t)).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_EQ(lstm.entering_hidden().col(reset_at * batch + 1), Matrix::Zero(hidden, 1));
+  // Sequence 0 is untouched: it equals the run without a mask.
+  Matrix unmasked;
+  copy.Forward(xs, steps, h0, c0, &unmasked);
+  for (int t = 0; t < steps; ++t)
+    EXPECT_EQ(hs.col(t * batch), unmasked.col(t * batch)) << "step " << t;
+  // Gradients, the mask included; sequence 1's early inputs get none from its late outputs.
+  Matrix w = RandomMatrix(hidden, steps * batch, &rng);
+  for (int t = 0; t < reset_at; ++t) w.col(t * batch + 1).setZero();
+  Matrix dxs;
+  lstm.Forward(xs, steps, h0, c0, &hs, &keep);
+  lstm.Backward(w, &dxs);
+  for (int t = 0; t < reset_at; ++t)
+    EXPECT_EQ(dxs.col(t * batch + 1), Matrix::Zero(in, 1)) << "step " << t;
+  auto loss = [&] {
+    lstm.Forward(xs, steps, h0, c0, &hs, &keep);
+    return Dot(w, hs);
+  };
+  EXPECT_TRUE(CheckGradient(loss, &lstm.wx.value, lstm.wx.grad));
+  EXPECT_TRUE(CheckGradient(loss, &lstm.wh.value, lstm.wh.grad));
+  EXPECT_TRUE(CheckGradient(loss, &lstm.bias.value, lstm.bias.grad));
+  EXPECT_TRUE(CheckGradient(loss, &xs, dxs));
+}
+
 TEST(Lstm, BackwardAccumulatesAndRegisterAddsThreeTensors) {
   Rng rng(6);
   Lstm lstm(2, 3, &rng);

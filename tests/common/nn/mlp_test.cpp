@@ -56,6 +56,33 @@ TEST(Mlp, ForwardAppliesTheActivationToHiddenLayersOnly) {
   EXPECT_EQ(net.out(), 2);
 }
 
+// A trunk (activate_output): the output goes through the activation too; gradients and
+// Infer follow.
+TEST(Mlp, ActivatedOutputLayerGradientAndInfer) {
+  Rng rng(15);
+  Mlp net(4, {6}, 5, Activation::kTanh, &rng, 1.5f, /*activate_output=*/true);
+  for (Dense& layer : net.layers()) layer.bias.value = RandomMatrix(layer.out(), 1, &rng, 0.3);
+  Matrix x = RandomMatrix(4, 3, &rng, 2.0);
+  const Matrix y = net.Forward(x);
+  Matrix h, z;
+  net.layers()[0].Forward(x, &h);
+  h = h.array().tanh().matrix();
+  net.layers()[1].Forward(h, &z);
+  EXPECT_LT((y - z.array().tanh().matrix()).cwiseAbs().maxCoeff(), 1e-6);
+  Matrix inferred;
+  net.Infer(x, &inferred);
+  EXPECT_EQ(inferred, y);
+  const Matrix w = RandomMatrix(5, 3, &rng);
+  Matrix dx;
+  net.Backward(w, &dx);
+  auto loss = [&] { return Dot(w, net.Forward(x)); };
+  for (Dense& layer : net.layers()) {
+    EXPECT_TRUE(CheckGradient(loss, &layer.weight.value, layer.weight.grad));
+    EXPECT_TRUE(CheckGradient(loss, &layer.bias.value, layer.bias.grad));
+  }
+  EXPECT_TRUE(CheckGradient(loss, &x, dx));
+}
+
 TEST(Mlp, InferEqualsForwardBitwise) {
   Rng rng(13);
   Mlp net(121, {64, 64}, 3, Activation::kTanh, &rng, 0.01f);

@@ -1,0 +1,92 @@
+// The actor with a recurrent policy: fragments of whole sequences, each with the state that
+// entered its first step, reset where episodes end.
+#include "actor/actor.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "tests/common/cue_env.h"
+
+namespace swarm {
+namespace {
+
+TrainConfig RecurrentConfig() {
+  TrainConfig c;
+  c.mutable_network()->add_hidden(8);
+  c.mutable_network()->set_lstm_size(6);
+  c.mutable_network()->set_sequence_length(4);
+  c.set_time_horizon(22);  // not a multiple of 4: fragments round down to 20 steps
+  c.set_buffer_size(1000);
+  c.set_synchronous(true);
+  return c;
+}
+
+TEST(Actor, FragmentSteps) {
+  TrainConfig c = RecurrentConfig();
+  EXPECT_EQ(FragmentSteps(c, 3), 20);
+  EXPECT_EQ(FragmentSteps(c, 400), 4);  // buffer / agents = 2, at least one sequence
+  c.mutable_network()->set_lstm_size(0);
+  EXPECT_EQ(FragmentSteps(c, 3), 22);
+  EXPECT_EQ(FragmentSteps(c, 400), 2);
+}
+
+// Replays the fragments' observations through a policy with the same weights, resetting at
+// the dones: the stored state of every sequence is the replayed state at its first step.
+TEST(Actor, RecurrentFragmentsCarryTheStateEnteringEachSequence) {
+  const TrainConfig config = RecurrentConfig();
+  const int worlds = 3, length = 7, obs = testing::CueEnv::kObs;
+  Rng init(11);
+  GaussianPolicy reference(obs, 1, config.network(), &init);
+  auto snapshot = std::make_shared<PolicySnapshot>();
+  nn::ParameterSet params;
+  reference.Register(&params);
+  snapshot->weights.resize(params.size());
+  for (float& w : snapshot->weights) w = static_cast<float>(0.5 * init.Normal());
+  ASSERT_TRUE(reference.Load(*snapshot));
+
+  InProcessTransport transport(4);
+  transport.PublishPolicy(snapshot);
+  Actor actor(std::make_unique<testing::CueEnv>(worlds, length, 3), config, 42, 9, &transport);
+  std::atomic<bool> stop{false};
+  std::thread t([&] { actor.Run(stop); });
+  std::vector<Fragment> fragments(3);
+  for (int i = 0; i < 3; ++i) {
+    while (!transport.Take(&fragments[i], std::chrono::milliseconds(100))) {
+    }
+    auto next = std::make_shared<PolicySnapshot>(*snapshot);
+    next->version = i + 1;
+    transport.PublishPolicy(next);
+  }
+  stop = true;
+  transport.Close();
+  t.join();
+
+  const int seq = 4, state = 2 * 6;
+  reference.ResetState(worlds);
+  std::vector<float> a(worlds), lp(worlds), want(static_cast<size_t>(worlds) * state);
+  Rng rng(1);
+  int dones = 0;
+  for (const Fragment& f : fragments) {
+    ASSERT_EQ(f.steps, 20);
+    ASSERT_EQ(f.initial_state.size(), static_cast<size_t>(f.steps / seq) * worlds * state);
+    for (int step = 0; step < f.steps; ++step) {
+      if (step % seq == 0) {
+        reference.CopyState(want);
+        for (size_t k = 0; k < want.size(); ++k)
+          ASSERT_NEAR(f.initial_state[(step / seq) * want.size() + k], want[k], 1e-5)
+              << "fragment " << f.sequence << " step " << step;
+      }
+      reference.Act(std::span<const float>(&f.obs[static_cast<size_t>(step) * worlds * obs],
+                                           static_cast<size_t>(worlds) * obs),
+                    worlds, &rng, true, a, lp);
+      for (int w = 0; w < worlds; ++w)
+        if (f.dones[static_cast<size_t>(step) * worlds + w]) reference.ResetRows(w, 1), ++dones;
+    }
+  }
+  EXPECT_EQ(dones, worlds * (60 / length));  // episodes ended inside sequences, and were reset
+}
+
+}  // namespace
+}  // namespace swarm
