@@ -31,6 +31,7 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CycloneDDS REQUIRED)
 
 add_subdirectory(idl)
 add_subdirectory(common)

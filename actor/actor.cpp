@@ -98,7 +98,9 @@ void Actor::Run(const std::atomic<bool>& stop) {
       std::copy(o.begin(), o.end(), f.obs.begin() + (row + agents) * obs_size);
       steps_ += agents;
     }
+    policy_version_ = policy->version;
     if (stop.load() || !transport_->Publish(std::move(f))) return;
+    ++fragments_;
   }
 }
 

@@ -37,7 +37,12 @@ class Actor {
   // sequence_length steps each) and the state that entered each sequence's first step.
   void Run(const std::atomic<bool>& stop);
 
+  // For heartbeats, read from any thread.
   int64_t steps() const { return steps_; }
+  int64_t policy_version() const { return policy_version_; }
+  int64_t fragments() const { return fragments_; }
+  int envs() const { return env_->num_worlds(); }
+  int agents() const { return env_->total_agents(); }
 
  private:
   TrainConfig config_;
@@ -46,7 +51,7 @@ class Actor {
   Transport* transport_;
   std::unique_ptr<VectorEnv> env_;
   GaussianPolicy policy_;
-  int64_t steps_ = 0;
+  std::atomic<int64_t> steps_{0}, policy_version_{-1}, fragments_{0};
 };
 
 }  // namespace swarm

@@ -13,3 +13,7 @@ target_compile_options(swarm_nn PUBLIC -Wno-maybe-uninitialized)
 # The Gaussian policy as actors and the learner run it.
 add_library(swarm_policy STATIC policy.cpp)
 target_link_libraries(swarm_policy PUBLIC swarm_nn)
+
+# Cyclone DDS: RAII over the C API, QoS, the loopback default, the DDS transport.
+add_library(swarm_dds STATIC dds/dds.cpp dds/transport.cpp)
+target_link_libraries(swarm_dds PUBLIC swarm_common swarm_wire CycloneDDS::ddsc Threads::Threads)

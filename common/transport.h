@@ -7,8 +7,10 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <vector>
 
 namespace swarm {
@@ -29,8 +31,11 @@ struct Fragment {
   std::vector<float> final_obs;
   // Mean per-agent return of each episode that ended in this fragment.
   std::vector<float> episode_returns;
-  // Recurrent policies: hidden and cell state per agent at the fragment's first step.
+  // Recurrent policies: per sequence (sequence_length steps) and agent, the hidden and cell
+  // state entering the sequence's first step.
   std::vector<float> initial_state;
+  // A transport may carry a fragment as several parts (agent ranges): part of parts.
+  uint32_t part = 0, parts = 1;
 };
 
 // The policy an actor needs: flattened policy parameters and the observation normaliser.
@@ -38,6 +43,16 @@ struct PolicySnapshot {
   int64_t version = 0;
   std::vector<float> weights;
   std::vector<float> obs_mean, obs_inv_std;  // empty: no normalisation
+};
+
+// What the learner knows of a live actor (from its heartbeats).
+struct ActorInfo {
+  uint64_t actor = 0;
+  int64_t policy_version = 0;
+  uint64_t steps = 0, fragments = 0;
+  double steps_per_second = 0;
+  uint32_t envs = 0, agents = 0;
+  std::chrono::steady_clock::time_point last_seen;
 };
 
 class Transport {
@@ -53,6 +68,10 @@ class Transport {
   virtual bool Take(Fragment* fragment, std::chrono::milliseconds timeout) = 0;
   virtual void PublishPolicy(std::shared_ptr<const PolicySnapshot> policy) = 0;
   virtual void Close() = 0;
+  // Learner side: the actors heard from recently, and what the transport itself dropped
+  // (by reason) before Take saw it.
+  virtual std::vector<ActorInfo> Actors() { return {}; }
+  virtual std::map<std::string, int64_t> Rejected() { return {}; }
 };
 
 class InProcessTransport : public Transport {

@@ -1,1 +1,1 @@
-swarm_test(actor_test actor_test.cpp swarm_actor)
+swarm_test(actor_test actor_test.cpp swarm_actor_lib)

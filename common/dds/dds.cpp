@@ -1,0 +1,169 @@
+#include "common/dds/dds.h"
+
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <mutex>
+
+namespace swarm::dds {
+
+dds_return_t Check(dds_return_t rc, const std::string& what) {
+  if (rc < 0) throw DdsError(what + ": " + dds_strretcode(rc));
+  return rc;
+}
+
+Entity::Entity(dds_entity_t handle, const std::string& what) : handle_(handle) {
+  if (handle < 0) {
+    handle_ = 0;
+    Check(handle, what);
+  }
+}
+
+Entity& Entity::operator=(Entity&& other) noexcept {
+  if (this != &other) {
+    Reset();
+    handle_ = other.handle_;
+    other.handle_ = 0;
+  }
+  return *this;
+}
+
+void Entity::Reset() {
+  // Deleting a parent deletes its children: a child whose parent went first is already gone,
+  // which dds_delete reports as an error that needs no handling here.
+  if (handle_ > 0) dds_delete(handle_);
+  handle_ = 0;
+}
+
+const char* LoopbackConfig() {
+  return "<CycloneDDS><Domain id=\"any\">"
+         "<General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
+         "<AllowMulticast>false</AllowMulticast>"
+         "<MaxMessageSize>65500B</MaxMessageSize><FragmentSize>65000B</FragmentSize></General>"
+         "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+         "<MaxAutoParticipantIndex>200</MaxAutoParticipantIndex>"
+         "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>"
+         "<Internal><SocketReceiveBufferSize min=\"4MiB\"/>"
+         "<SocketSendBufferSize min=\"4MiB\"/>"
+         "<Watermarks><WhcHigh>8MiB</WhcHigh></Watermarks></Internal>"
+         "</Domain></CycloneDDS>";
+}
+
+Participant::Participant(dds_domainid_t domain) {
+  const char* uri = std::getenv("CYCLONEDDS_URI");
+  if (uri == nullptr || *uri == '\0') {
+    loopback_ = true;
+    static std::mutex mu;
+    static std::map<dds_domainid_t, std::weak_ptr<Entity>> domains;
+    std::lock_guard lock(mu);
+    domain_ = domains[domain].lock();
+    if (!domain_) {
+      domain_ = std::make_shared<Entity>(dds_create_domain(domain, LoopbackConfig()),
+                                         "dds_create_domain (built-in loopback configuration)");
+      domains[domain] = domain_;
+    }
+  }
+  participant_ =
+      Entity(dds_create_participant(domain, nullptr, nullptr),
+             loopback_ ? "dds_create_participant"
+                       : std::string("dds_create_participant (CYCLONEDDS_URI=") + uri + ")");
+}
+
+Qos::Qos() : qos_(dds_create_qos()) {
+  if (qos_ == nullptr) throw DdsError("dds_create_qos: out of memory");
+}
+
+void SetTopicQos(TopicQos kind, int depth, Qos* qos) {
+  dds_qos_t* q = qos->get();
+  switch (kind) {
+    case TopicQos::kLatest:
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(10));
+      dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      break;
+    case TopicQos::kStream:
+      // A writer blocks (up to the blocking time, then retries) while the reader's bounded
+      // queue is full: backpressure, nothing lost.
+      dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(500));
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+      dds_qset_resource_limits(q, depth > 0 ? depth : DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
+                               depth > 0 ? depth : DDS_LENGTH_UNLIMITED);
+      break;
+    case TopicQos::kHeartbeat:
+      dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
+      dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
+      break;
+  }
+}
+
+namespace {
+
+Endpoint Make(bool writer, const Participant& p, const dds_topic_descriptor_t* type,
+              const char* name, const std::string& partition, TopicQos kind, int depth) {
+  Endpoint e;
+  const std::string topic = std::string("topic ") + name;
+  Qos topic_qos;
+  SetTopicQos(kind, depth, &topic_qos);
+  e.topic = Entity(dds_create_topic(p.get(), type, name, topic_qos.get(), nullptr),
+                   "dds_create_topic " + std::string(name));
+  Qos group_qos;
+  dds_qset_partition1(group_qos.get(), partition.c_str());
+  if (writer) {
+    e.group = Entity(dds_create_publisher(p.get(), group_qos.get(), nullptr),
+                     "dds_create_publisher for " + topic);
+    e.entity = Entity(dds_create_writer(e.group.get(), e.topic.get(), topic_qos.get(), nullptr),
+                      "dds_create_writer for " + topic);
+  } else {
+    e.group = Entity(dds_create_subscriber(p.get(), group_qos.get(), nullptr),
+                     "dds_create_subscriber for " + topic);
+    e.entity = Entity(dds_create_reader(e.group.get(), e.topic.get(), topic_qos.get(), nullptr),
+                      "dds_create_reader for " + topic);
+  }
+  return e;
+}
+
+}  // namespace
+
+Endpoint MakeWriter(const Participant& p, const dds_topic_descriptor_t* type, const char* name,
+                    const std::string& partition, TopicQos kind, int depth) {
+  return Make(true, p, type, name, partition, kind, depth);
+}
+
+Endpoint MakeReader(const Participant& p, const dds_topic_descriptor_t* type, const char* name,
+                    const std::string& partition, TopicQos kind, int depth) {
+  return Make(false, p, type, name, partition, kind, depth);
+}
+
+int MatchedReaders(dds_entity_t writer) {
+  dds_publication_matched_status_t st;
+  Check(dds_get_publication_matched_status(writer, &st), "dds_get_publication_matched_status");
+  return static_cast<int>(st.current_count);
+}
+
+int MatchedWriters(dds_entity_t reader) {
+  dds_subscription_matched_status_t st;
+  Check(dds_get_subscription_matched_status(reader, &st), "dds_get_subscription_matched_status");
+  return static_cast<int>(st.current_count);
+}
+
+DataWait::DataWait(const Participant& p, dds_entity_t reader)
+    : waitset_(dds_create_waitset(p.get()), "dds_create_waitset"),
+      read_condition_(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition"),
+      guard_(dds_create_guardcondition(p.get()), "dds_create_guardcondition") {
+  Check(dds_waitset_attach(waitset_.get(), read_condition_.get(), 0), "dds_waitset_attach");
+  Check(dds_waitset_attach(waitset_.get(), guard_.get(), 1), "dds_waitset_attach");
+}
+
+bool DataWait::Wait(std::chrono::milliseconds timeout) {
+  const dds_return_t n = Check(
+      dds_waitset_wait(waitset_.get(), nullptr, 0, DDS_MSECS(timeout.count())), "dds_waitset_wait");
+  return n > 0;
+}
+
+void DataWait::Trigger() {
+  Check(dds_set_guardcondition(guard_.get(), true), "dds_set_guardcondition");
+}
+
+}  // namespace swarm::dds

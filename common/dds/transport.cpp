@@ -1,0 +1,397 @@
+#include "common/dds/transport.h"
+
+#include <algorithm>
+#include <thread>
+
+#include "idl/swarm.h"
+
+namespace swarm {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A wire sequence that points at `v` (no copy; Cyclone does not free it).
+template <typename Seq, typename T>
+void Alias(Seq* s, const std::vector<T>& v) {
+  s->_maximum = s->_length = static_cast<uint32_t>(v.size());
+  s->_buffer = const_cast<T*>(v.data());
+  s->_release = false;
+}
+
+template <typename Seq>
+auto Copy(const Seq& s) {
+  using T = std::remove_pointer_t<decltype(s._buffer)>;
+  return std::vector<T>(s._buffer, s._buffer + s._length);
+}
+
+std::vector<uint8_t> Bytes(const std::string& s) { return {s.begin(), s.end()}; }
+
+// The heartbeat's fields, between ActorInfo and the wire's ActorStatus.
+template <typename From, typename To>
+void CopyStatus(const From& from, To* to) {
+  to->policy_version = from.policy_version;
+  to->steps = from.steps;
+  to->steps_per_second = from.steps_per_second;
+  to->fragments = from.fragments;
+  to->envs = from.envs;
+  to->agents = from.agents;
+}
+
+void FromWire(const swarm_wire_Trajectory& t, Fragment* f) {
+  f->actor = t.actor;
+  f->sequence = t.sequence_number;
+  f->policy_version = t.policy_version;
+  f->steps = static_cast<int>(t.steps);
+  f->agents = static_cast<int>(t.agents);
+  f->obs_size = static_cast<int>(t.obs_size);
+  f->act_size = static_cast<int>(t.act_size);
+  f->obs = Copy(t.obs);
+  f->actions = Copy(t.actions);
+  f->logp = Copy(t.logp);
+  f->rewards = Copy(t.rewards);
+  f->dones = Copy(t.dones);
+  f->final_obs = Copy(t.final_obs);
+  f->episode_returns = Copy(t.episode_returns);
+  f->initial_state = Copy(t.initial_state);
+  f->part = t.part;
+  f->parts = t.parts;
+}
+
+// Takes one sample from `reader` into `out` via a loan; returns false when there is none.
+// `use` sees the sample only when it carries data.
+template <typename T, typename Use>
+bool TakeOne(dds_entity_t reader, const char* what, Use use) {
+  void* buf[1] = {nullptr};
+  dds_sample_info_t info[1];
+  const dds_return_t n = dds::Check(dds_take(reader, buf, info, 1, 1), what);
+  if (n <= 0) return false;
+  if (info[0].valid_data) use(*static_cast<const T*>(buf[0]));
+  dds_return_loan(reader, buf, n);
+  return true;
+}
+
+}  // namespace
+
+std::string PartitionOf(const std::string& run_id) { return "swarm." + run_id; }
+
+std::vector<Fragment> SplitFragment(const Fragment& f, size_t max_bytes, size_t state_floats) {
+  const size_t steps = f.steps, n = f.agents, obs = f.obs_size, act = f.act_size;
+  const size_t seqs = state_floats > 0 && n > 0 ? f.initial_state.size() / (n * state_floats) : 0;
+  const size_t per_agent =
+      sizeof(float) * ((steps + 1) * obs + steps * (act + 2) + seqs * state_floats) + steps +
+      sizeof(float) * f.final_obs.size() / std::max<size_t>(1, n);
+  const size_t group = std::max<size_t>(1, max_bytes / std::max<size_t>(1, per_agent));
+  if (group >= n) {
+    std::vector<Fragment> one(1, f);
+    one[0].part = 0, one[0].parts = 1;
+    return one;
+  }
+  const size_t parts = (n + group - 1) / group;
+  // Done entries in (t, a) order own the final_obs rows in that order.
+  std::vector<size_t> final_row(steps * n, 0);
+  for (size_t i = 0, k = 0; i < steps * n; ++i)
+    if (f.dones[i]) final_row[i] = k++;
+  std::vector<Fragment> out(parts);
+  for (size_t p = 0; p < parts; ++p) {
+    const size_t a0 = p * group, a1 = std::min(n, a0 + group);
+    Fragment& g = out[p];
+    g.actor = f.actor;
+    g.sequence = f.sequence;
+    g.policy_version = f.policy_version;
+    g.steps = f.steps;
+    g.agents = static_cast<int>(a1 - a0);
+    g.obs_size = f.obs_size;
+    g.act_size = f.act_size;
+    g.part = static_cast<uint32_t>(p);
+    g.parts = static_cast<uint32_t>(parts);
+    auto rows = [&](const auto& from, auto* to, size_t row0, size_t row1, size_t width) {
+      to->insert(to->end(), from.begin() + row0 * width, from.begin() + row1 * width);
+    };
+    for (size_t t = 0; t <= steps; ++t) rows(f.obs, &g.obs, t * n + a0, t * n + a1, obs);
+    for (size_t t = 0; t < steps; ++t) {
+      const size_t r0 = t * n + a0, r1 = t * n + a1;
+      rows(f.actions, &g.actions, r0, r1, act);
+      rows(f.logp, &g.logp, r0, r1, 1);
+      rows(f.rewards, &g.rewards, r0, r1, 1);
+      rows(f.dones, &g.dones, r0, r1, 1);
+      for (size_t i = r0; i < r1; ++i)
+        if (f.dones[i]) rows(f.final_obs, &g.final_obs, final_row[i], final_row[i] + 1, obs);
+    }
+    // initial_state: sequence c, agent a at row c * n + a of state_floats.
+    for (size_t c = 0; c < seqs; ++c)
+      rows(f.initial_state, &g.initial_state, c * n + a0, c * n + a1, state_floats);
+    if (p == 0) g.episode_returns = f.episode_returns;
+  }
+  return out;
+}
+
+DdsLearnerTransport::DdsLearnerTransport(const RunSpec& spec, dds_domainid_t domain)
+    : spec_(spec),
+      participant_(domain),
+      spec_writer_(dds::MakeWriter(participant_, &swarm_wire_RunSpec_desc, "swarm_RunSpec",
+                                   PartitionOf(spec.run_id), dds::TopicQos::kLatest)),
+      weights_writer_(dds::MakeWriter(participant_, &swarm_wire_PolicyWeights_desc,
+                                      "swarm_PolicyWeights", PartitionOf(spec.run_id),
+                                      dds::TopicQos::kLatest)),
+      trajectory_reader_(dds::MakeReader(participant_, &swarm_wire_Trajectory_desc,
+                                         "swarm_Trajectory", PartitionOf(spec.run_id),
+                                         dds::TopicQos::kStream, kReaderDepth)),
+      status_reader_(dds::MakeReader(participant_, &swarm_wire_ActorStatus_desc,
+                                     "swarm_ActorStatus", PartitionOf(spec.run_id),
+                                     dds::TopicQos::kHeartbeat)),
+      trajectory_wait_(participant_, trajectory_reader_.entity.get()) {
+  const std::vector<uint8_t> scenario = Bytes(spec.scenario.SerializeAsString()),
+                             config = Bytes(spec.config.SerializeAsString());
+  swarm_wire_RunSpec w{};
+  w.run_id = const_cast<char*>(spec_.run_id.c_str());
+  w.learner = spec.learner;
+  w.obs_size = static_cast<uint32_t>(spec.obs_size);
+  w.act_size = static_cast<uint32_t>(spec.act_size);
+  Alias(&w.scenario, scenario);
+  Alias(&w.config, config);
+  dds::Check(dds_write(spec_writer_.entity.get(), &w), "dds_write RunSpec");
+}
+
+DdsLearnerTransport::~DdsLearnerTransport() {
+  Close();
+  // While the trajectory reader is full, Cyclone's receive thread waits for room, and
+  // deleting the reader would wait for that thread. So first move the subscriber out of
+  // the run's partition (no writer matches it any more), then empty the reader, then
+  // delete it.
+  try {
+    dds::Qos q;
+    dds_qset_partition1(q.get(), (PartitionOf(spec_.run_id) + ".closed").c_str());
+    dds::Check(dds_set_qos(trajectory_reader_.group.get(), q.get()), "dds_set_qos partition");
+  } catch (const dds::DdsError&) {
+    // Nothing more to do: the deletion below then relies on the reader having room.
+  }
+  const dds_entity_t reader = trajectory_reader_.entity.get();
+  for (int quiet = 0; quiet < 20;) {
+    void* buf[16] = {nullptr};
+    dds_sample_info_t info[16];
+    const dds_return_t n = dds_take(reader, buf, info, 16, 16);
+    if (n < 0) break;
+    if (n > 0) {
+      dds_return_loan(reader, buf, n);
+      quiet = 0;
+    } else {
+      ++quiet;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+}
+
+bool DdsLearnerTransport::Take(Fragment* f, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  while (!closed_) {
+    bool got = false;
+    const bool any =
+        TakeOne<swarm_wire_Trajectory>(trajectory_reader_.entity.get(), "dds_take Trajectory",
+                                       [&](const swarm_wire_Trajectory& t) {
+                                         if (t.run_id == nullptr || spec_.run_id != t.run_id) {
+                                           std::lock_guard lock(mu_);
+                                           ++rejected_["run-id"];
+                                           return;
+                                         }
+                                         FromWire(t, f);
+                                         got = true;
+                                       });
+    if (got) return true;
+    if (any) continue;
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+    if (left.count() <= 0) return false;
+    trajectory_wait_.Wait(std::min(left, std::chrono::milliseconds(100)));
+  }
+  return false;
+}
+
+void DdsLearnerTransport::PublishPolicy(std::shared_ptr<const PolicySnapshot> policy) {
+  swarm_wire_PolicyWeights w{};
+  w.run_id = const_cast<char*>(spec_.run_id.c_str());
+  w.version = policy->version;
+  Alias(&w.weights, policy->weights);
+  Alias(&w.obs_mean, policy->obs_mean);
+  Alias(&w.obs_inv_std, policy->obs_inv_std);
+  dds::Check(dds_write(weights_writer_.entity.get(), &w), "dds_write PolicyWeights");
+}
+
+void DdsLearnerTransport::Close() {
+  if (!closed_.exchange(true)) trajectory_wait_.Trigger();
+}
+
+std::vector<ActorInfo> DdsLearnerTransport::Actors() {
+  const auto now = Clock::now();
+  std::lock_guard lock(mu_);
+  auto seen = [&](const swarm_wire_ActorStatus& s) {
+    if (s.run_id == nullptr || spec_.run_id != s.run_id) return;
+    ActorInfo& a = actors_[s.actor];
+    a.actor = s.actor;
+    CopyStatus(s, &a);
+    a.last_seen = now;
+  };
+  while (
+      TakeOne<swarm_wire_ActorStatus>(status_reader_.entity.get(), "dds_take ActorStatus", seen)) {
+  }
+  std::vector<ActorInfo> live;
+  for (auto it = actors_.begin(); it != actors_.end();) {
+    if (now - it->second.last_seen > kActorTimeout) {
+      it = actors_.erase(it);
+    } else {
+      live.push_back(it->second);
+      ++it;
+    }
+  }
+  return live;
+}
+
+std::map<std::string, int64_t> DdsLearnerTransport::Rejected() {
+  std::lock_guard lock(mu_);
+  return rejected_;
+}
+
+DdsActorTransport::DdsActorTransport(const std::string& run_id, uint64_t incarnation,
+                                     dds_domainid_t domain)
+    : run_id_(run_id),
+      incarnation_(incarnation),
+      participant_(domain),
+      spec_reader_(dds::MakeReader(participant_, &swarm_wire_RunSpec_desc, "swarm_RunSpec",
+                                   PartitionOf(run_id), dds::TopicQos::kLatest)),
+      weights_reader_(dds::MakeReader(participant_, &swarm_wire_PolicyWeights_desc,
+                                      "swarm_PolicyWeights", PartitionOf(run_id),
+                                      dds::TopicQos::kLatest)),
+      trajectory_writer_(dds::MakeWriter(participant_, &swarm_wire_Trajectory_desc,
+                                         "swarm_Trajectory", PartitionOf(run_id),
+                                         dds::TopicQos::kStream, kWriterDepth)),
+      status_writer_(dds::MakeWriter(participant_, &swarm_wire_ActorStatus_desc,
+                                     "swarm_ActorStatus", PartitionOf(run_id),
+                                     dds::TopicQos::kHeartbeat)),
+      spec_wait_(participant_, spec_reader_.entity.get()),
+      weights_wait_(participant_, weights_reader_.entity.get()) {}
+
+DdsActorTransport::~DdsActorTransport() { Close(); }
+
+bool DdsActorTransport::WaitRunSpec(RunSpec* spec, const std::atomic<bool>& stop) {
+  while (!closed_ && !stop) {
+    bool got = false;
+    TakeOne<swarm_wire_RunSpec>(
+        spec_reader_.entity.get(), "dds_take RunSpec", [&](const swarm_wire_RunSpec& w) {
+          if (w.run_id == nullptr || run_id_ != w.run_id) return;
+          RunSpec s;
+          s.run_id = w.run_id;
+          s.learner = w.learner;
+          s.obs_size = static_cast<int>(w.obs_size);
+          s.act_size = static_cast<int>(w.act_size);
+          if (!s.scenario.ParseFromArray(w.scenario._buffer,
+                                         static_cast<int>(w.scenario._length)) ||
+              !s.config.ParseFromArray(w.config._buffer, static_cast<int>(w.config._length)))
+            return;
+          *spec = std::move(s);
+          got = true;
+        });
+    if (got) {
+      state_floats_ = 2 * static_cast<size_t>(spec->config.network().lstm_size());
+      return true;
+    }
+    spec_wait_.Wait(std::chrono::milliseconds(200));
+  }
+  return false;
+}
+
+bool DdsActorTransport::PollWeights() {
+  bool any = false;
+  while (TakeOne<swarm_wire_PolicyWeights>(weights_reader_.entity.get(), "dds_take PolicyWeights",
+                                           [&](const swarm_wire_PolicyWeights& w) {
+                                             if (w.run_id == nullptr || run_id_ != w.run_id) return;
+                                             auto p = std::make_shared<PolicySnapshot>();
+                                             p->version = w.version;
+                                             p->weights = Copy(w.weights);
+                                             p->obs_mean = Copy(w.obs_mean);
+                                             p->obs_inv_std = Copy(w.obs_inv_std);
+                                             std::lock_guard lock(mu_);
+                                             if (policy_ && p->version < policy_->version)
+                                               restarted_ = true;
+                                             policy_ = std::move(p);
+                                             any = true;
+                                           })) {
+  }
+  return any;
+}
+
+std::shared_ptr<const PolicySnapshot> DdsActorTransport::LatestPolicy() {
+  PollWeights();
+  std::lock_guard lock(mu_);
+  return policy_;
+}
+
+std::shared_ptr<const PolicySnapshot> DdsActorTransport::WaitPolicy(int64_t version) {
+  while (!closed_) {
+    PollWeights();
+    {
+      std::lock_guard lock(mu_);
+      if (policy_ && (policy_->version >= version || restarted_)) {
+        restarted_ = false;
+        return policy_;
+      }
+    }
+    weights_wait_.Wait(std::chrono::milliseconds(200));
+  }
+  return nullptr;
+}
+
+bool DdsActorTransport::LearnerPresent() {
+  return dds::MatchedReaders(trajectory_writer_.entity.get()) > 0;
+}
+
+bool DdsActorTransport::Publish(Fragment fragment) {
+  for (Fragment& part : SplitFragment(fragment, kMaxSampleBytes, state_floats_)) {
+    // No learner: wait for one rather than write into nothing.
+    while (!closed_ && !LearnerPresent())
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (closed_) return false;
+    swarm_wire_Trajectory w{};
+    w.actor = incarnation_;
+    w.run_id = const_cast<char*>(run_id_.c_str());
+    w.sequence_number = sequence_++;
+    w.policy_version = part.policy_version;
+    w.steps = static_cast<uint32_t>(part.steps);
+    w.agents = static_cast<uint32_t>(part.agents);
+    w.obs_size = static_cast<uint32_t>(part.obs_size);
+    w.act_size = static_cast<uint32_t>(part.act_size);
+    w.part = part.part;
+    w.parts = part.parts;
+    Alias(&w.obs, part.obs);
+    Alias(&w.actions, part.actions);
+    Alias(&w.logp, part.logp);
+    Alias(&w.rewards, part.rewards);
+    Alias(&w.dones, part.dones);
+    Alias(&w.final_obs, part.final_obs);
+    Alias(&w.episode_returns, part.episode_returns);
+    Alias(&w.initial_state, part.initial_state);
+    // A full learner queue makes the write time out: backpressure; try again.
+    for (;;) {
+      const dds_return_t rc = dds_write(trajectory_writer_.entity.get(), &w);
+      if (rc == DDS_RETCODE_OK) break;
+      if (rc != DDS_RETCODE_TIMEOUT) dds::Check(rc, "dds_write Trajectory");
+      if (closed_) return false;
+    }
+  }
+  return true;
+}
+
+void DdsActorTransport::Heartbeat(const ActorInfo& a) {
+  swarm_wire_ActorStatus s{};
+  s.actor = incarnation_;
+  s.run_id = const_cast<char*>(run_id_.c_str());
+  CopyStatus(a, &s);
+  dds::Check(dds_write(status_writer_.entity.get(), &s), "dds_write ActorStatus");
+}
+
+void DdsActorTransport::Close() {
+  if (!closed_.exchange(true)) {
+    spec_wait_.Trigger();
+    weights_wait_.Trigger();
+  }
+}
+
+}  // namespace swarm

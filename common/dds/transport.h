@@ -1,0 +1,114 @@
+// The Transport (common/transport.h) over Cyclone DDS, one class per side. Topics and QoS as
+// DESIGN.md lays them out; everything of one run lives in the DDS partition "swarm.<run id>",
+// so runs on one domain never see each other.
+//
+// Trajectory samples stay at most `max_sample_bytes` (256 KiB): the actor side cuts a
+// fragment into parts by ranges of agents, each a complete fragment for its agents (GAE runs
+// per agent, so nothing is lost by the cut); the episode returns travel with part 0.
+#pragma once
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "common/dds/dds.h"
+#include "common/transport.h"
+#include "idl/scenario.pb.h"
+#include "idl/train_config.pb.h"
+
+namespace swarm {
+
+// The run an actor joins: what the learner publishes on RunSpec.
+struct RunSpec {
+  std::string run_id;
+  uint64_t learner = 0;  // the learner's incarnation
+  int obs_size = 0, act_size = 0;
+  Scenario scenario;
+  TrainConfig config;
+};
+
+std::string PartitionOf(const std::string& run_id);
+
+// Cuts `f` into parts of whole agents whose payload stays within max_bytes (at least one agent
+// each); `state_floats` is a recurrent policy's state per agent (0: none). One part (f
+// itself, part 0 of 1) when it fits.
+std::vector<Fragment> SplitFragment(const Fragment& f, size_t max_bytes, size_t state_floats);
+
+constexpr size_t kMaxSampleBytes = 256 * 1024;
+
+class DdsLearnerTransport : public Transport {
+ public:
+  // Publishes `spec` (transient-local) at once.
+  explicit DdsLearnerTransport(const RunSpec& spec, dds_domainid_t domain = 0);
+  ~DdsLearnerTransport() override;
+
+  bool Publish(Fragment) override { return false; }
+  std::shared_ptr<const PolicySnapshot> LatestPolicy() override { return nullptr; }
+  std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t) override { return nullptr; }
+  // The next trajectory part of this run. Parts with another run id are dropped and counted
+  // ("run-id"), as are parts that cannot be read ("malformed").
+  bool Take(Fragment* fragment, std::chrono::milliseconds timeout) override;
+  void PublishPolicy(std::shared_ptr<const PolicySnapshot> policy) override;
+  void Close() override;
+  // Actors with a heartbeat in the last `kActorTimeout`.
+  std::vector<ActorInfo> Actors() override;
+  std::map<std::string, int64_t> Rejected() override;
+  bool loopback_default() const { return participant_.loopback_default(); }
+
+  static constexpr std::chrono::seconds kActorTimeout{3};
+  static constexpr int kReaderDepth = 32;  // trajectory samples queued at the learner
+
+ private:
+  RunSpec spec_;
+  dds::Participant participant_;
+  dds::Endpoint spec_writer_, weights_writer_, trajectory_reader_, status_reader_;
+  dds::DataWait trajectory_wait_;
+  std::atomic<bool> closed_{false};
+  std::mutex mu_;
+  std::map<uint64_t, ActorInfo> actors_;
+  std::map<std::string, int64_t> rejected_;
+};
+
+class DdsActorTransport : public Transport {
+ public:
+  DdsActorTransport(const std::string& run_id, uint64_t incarnation, dds_domainid_t domain = 0);
+  ~DdsActorTransport() override;
+
+  // Waits for the run's RunSpec: false when `stop` is set or the transport is closed first.
+  bool WaitRunSpec(RunSpec* spec, const std::atomic<bool>& stop);
+  // Publishes the fragment in parts; waits while no learner is there (and retries while the
+  // learner's queue is full). False once closed.
+  bool Publish(Fragment fragment) override;
+  std::shared_ptr<const PolicySnapshot> LatestPolicy() override;
+  // Waits for a policy of at least `version`, or any new policy from a restarted learner
+  // (its versions may start lower); null once closed.
+  std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t version) override;
+  bool Take(Fragment*, std::chrono::milliseconds) override { return false; }
+  void PublishPolicy(std::shared_ptr<const PolicySnapshot>) override {}
+  void Close() override;
+  void Heartbeat(const ActorInfo& status);
+  // Whether a learner's trajectory reader is matched now.
+  bool LearnerPresent();
+  static constexpr int kWriterDepth = 16;  // unacknowledged trajectory samples per actor
+
+ private:
+  // Takes any new weights sample; true when one was taken.
+  bool PollWeights();
+
+  std::string run_id_;
+  uint64_t incarnation_;
+  dds::Participant participant_;
+  dds::Endpoint spec_reader_, weights_reader_, trajectory_writer_, status_writer_;
+  dds::DataWait spec_wait_, weights_wait_;
+  std::atomic<bool> closed_{false};
+  std::mutex mu_;
+  std::shared_ptr<const PolicySnapshot> policy_;
+  bool restarted_ = false;  // a weights version lower than the last: a new learner
+  uint64_t sequence_ = 0;
+  size_t state_floats_ = 0;  // recurrent state per agent, from the RunSpec
+};
+
+}  // namespace swarm

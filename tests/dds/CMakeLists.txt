@@ -1,0 +1,11 @@
+# Real processes on loopback DDS (and in network namespaces): tests/dds/integration.sh runs
+# one case per ctest test, with the learner, actors and the hostile publisher it builds.
+add_executable(bad_publisher bad_publisher.cpp)
+target_link_libraries(bad_publisher PRIVATE swarm_dds)
+swarm_test(dds_transport_test transport_test.cpp swarm_dds)
+foreach(case train kill_actor late_actor kill_learner bad_input partitions netns)
+  add_test(NAME Dds.${case}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration.sh ${case} ${PROJECT_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Dds.${case} PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)
+endforeach()

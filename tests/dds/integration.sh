@@ -1,0 +1,210 @@
+#!/usr/bin/env bash
+# Integration tests with real processes: swarm_learner and swarm_actor over loopback DDS (or
+# in network namespaces this script creates), one case per call:
+#   integration.sh CASE BUILD_DIR SOURCE_DIR
+# CASE: train kill_actor late_actor kill_learner bad_input partitions netns
+# Each case runs in its own DDS partition (run id) and temp directory, and kills what it
+# started on exit.
+set -euo pipefail
+case_=$1 build=$2 src=$3
+bin=$build/tools
+work=$(mktemp -d /tmp/swarm-dds-XXXXXX)
+run="it-$case_-$$"
+pids=()
+namespaces=()
+cleanup() {
+  for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+  for ns in "${namespaces[@]}"; do ip netns del "$ns" 2>/dev/null || true; done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+unset CYCLONEDDS_URI
+
+fail() {
+  echo "FAIL ($case_): $*"; sleep 1
+  for f in "$work"/*.log; do [ -f "$f" ] && { echo "--- $f"; tail -n 15 "$f"; }; done
+  exit 1
+}
+# field DIR NAME: a number from DIR/status.json (rejection reasons included), empty if none.
+field() { sed -n "s/.*\"$2\": \([-0-9.e+]*\).*/\1/p" "$1/status.json" 2>/dev/null | head -n 1; }
+num() { local v; v=$(field "$1" "$2"); echo "${v:-0}"; }
+# wait_for SECONDS COMMAND...: polls until COMMAND succeeds.
+wait_for() {
+  local end=$((SECONDS + $1)); shift
+  until "$@"; do
+    [ "$SECONDS" -lt "$end" ] || return 1
+    sleep 0.2
+  done
+}
+at_least() { [ "$(num "$1" "$2")" -ge "$3" ] 2>/dev/null; }
+
+# The Table 5 PPO config, one world per actor, a checkpoint every 5 updates.
+{ cat "$src/configs/ppo.pbtxt"; echo "envs_per_actor: 1"; echo "checkpoint_every: 5"; } \
+  > "$work/config.pbtxt"
+scenario="$src/scenarios/exp1a_formation.pbtxt"
+
+# learner DIR [ARGS...]: a learner in the background writing DIR and DIR.log.
+learner() {
+  local dir=$1; shift
+  "${prefix[@]}" "$bin/swarm_learner" --config "$work/config.pbtxt" --scenario "$scenario" \
+    --run-dir "$dir" --run "${learner_run:-$run}" "$@" > "$dir.log" 2>&1 &
+  learner_pid=$!
+  pids+=("$learner_pid")
+}
+# actor NAME [ARGS...]: an actor in the background logging to $work/NAME.log.
+actor() {
+  local name=$1; shift
+  "${prefix[@]}" "$bin/swarm_actor" --run "${actor_run:-$run}" "$@" > "$work/$name.log" 2>&1 &
+  actor_pid=$!
+  pids+=("$actor_pid")
+}
+prefix=(env)
+
+case "$case_" in
+train)
+  # A learner and 3 actors train exp1a: fragments from 3 incarnations, MCR rising.
+  learner "$work/run" --steps 1500000
+  for i in 1 2 3; do actor "a$i"; done
+  wait "$learner_pid" || fail "learner exited with an error"
+  [ "$(num "$work/run" incarnations)" -eq 3 ] || fail "fragments from $(num "$work/run" incarnations) incarnations, want 3"
+  updates=$(num "$work/run" updates)
+  [ "$updates" -ge 100 ] || fail "only $updates updates"
+  # MCR: the first value after episodes ended against the mean of the last five.
+  read -r first last < <(awk -F, 'NR > 1 && $2 != "nan" { v[n++] = $2 }
+    END { s = 0; for (i = n - 5; i < n; ++i) s += v[i]; print v[0], s / 5 }' "$work/run/metrics.csv")
+  echo "updates $updates, incarnations 3, MCR $first -> $last"
+  awk -v a="$first" -v b="$last" 'BEGIN { exit !(b > a + 20) }' || fail "MCR did not rise: $first -> $last"
+  ;;
+kill_actor)
+  # kill -9 of one actor: the learner keeps updating and reports it gone; a new actor joins
+  # and contributes.
+  learner "$work/run" --steps 100000000
+  actor a1; victim=$actor_pid
+  actor a2
+  wait_for 60 at_least "$work/run" updates 5 || fail "no updates"
+  wait_for 20 at_least "$work/run" live_actors 2 || fail "the learner never saw both actors"
+  kill -9 "$victim"
+  wait_for 15 grep -q "gone" "$work/run.log" || fail "the learner did not report the actor gone"
+  u=$(num "$work/run" updates)
+  wait_for 30 at_least "$work/run" updates $((u + 5)) || fail "no updates after the kill"
+  actor a3
+  wait_for 30 at_least "$work/run" incarnations 3 || fail "the new actor did not contribute"
+  wait_for 10 at_least "$work/run" live_actors 2 || fail "live actors $(num "$work/run" live_actors), want 2"
+  kill -INT "$learner_pid"
+  wait "$learner_pid" || fail "learner did not stop cleanly on SIGINT"
+  echo "gone reported; $(num "$work/run" updates) updates; 3 incarnations"
+  ;;
+late_actor)
+  # An actor that starts late gets the current weights within 1 s.
+  learner "$work/run" --steps 100000000
+  actor a1
+  wait_for 60 at_least "$work/run" updates 10 || fail "no updates"
+  before=$(num "$work/run" version)
+  actor a2
+  wait_for 10 grep -q "weights v" "$work/a2.log" || fail "the late actor got no weights"
+  line=$(grep "weights v" "$work/a2.log")
+  got=$(sed -n 's/.*weights v\([0-9]*\) after.*/\1/p' <<< "$line")
+  ms=$(sed -n 's/.*after \([0-9]*\) ms.*/\1/p' <<< "$line")
+  echo "late actor: weights v$got (learner was at v$before) after $ms ms from its start"
+  [ "$got" -ge "$before" ] || fail "stale weights v$got, learner at v$before"
+  [ "$ms" -le 1000 ] || fail "weights after $ms ms"
+  ;;
+kill_learner)
+  # kill -9 of the learner, then --resume: it goes on from the last checkpoint, and the
+  # running actors pick up its weights without a restart.
+  learner "$work/run" --steps 100000000
+  actor a1; a1=$actor_pid
+  actor a2; a2=$actor_pid
+  wait_for 90 at_least "$work/run" updates 12 || fail "no updates"
+  kill -9 "$learner_pid"
+  ckpt=$(ls "$work/run"/ckpt-*.pb | tail -n 1)
+  n=$(basename "$ckpt" .pb); n=$((10#${n#ckpt-}))
+  mv "$work/run.log" "$work/run-first.log"
+  learner "$work/run" --steps 100000000 --resume
+  wait_for 30 grep -q "resumed from" "$work/run.log" || fail "no resume"
+  line=$(grep "resumed from" "$work/run.log")
+  echo "$line"
+  grep -q "update $n\$" <<< "$line" || fail "resumed elsewhere than checkpoint $n"
+  wait_for 60 at_least "$work/run" updates $((n + 5)) || fail "no updates after the resume"
+  kill -0 "$a1" && kill -0 "$a2" || fail "an actor died"
+  [ "$(num "$work/run" incarnations)" -eq 2 ] || fail "the running actors did not come back"
+  echo "resumed at update $n; now $(num "$work/run" updates) updates from the same 2 actors"
+  ;;
+bad_input)
+  # A hostile publisher on the run's partition: every bad sample counted and dropped, the
+  # weights finite, training going on.
+  learner "$work/run" --steps 100000000
+  actor a1
+  wait_for 60 at_least "$work/run" updates 3 || fail "no updates"
+  declare -A before
+  for why in non-finite sizes run-id policy-lag range; do before[$why]=$(num "$work/run" "$why"); done
+  "$build/tests/dds/bad_publisher" "$run" 121 16 > "$work/bad.log" 2>&1 || fail "bad_publisher failed"
+  u=$(num "$work/run" updates)
+  wait_for 20 at_least "$work/run" updates $((u + 3)) || fail "training stopped"
+  # One sample of each kind, two of wrong sizes (short obs, 64 x the steps).
+  for why in non-finite sizes run-id policy-lag range; do
+    want=$((before[$why] + 1))
+    [ "$why" = sizes ] && want=$((before[$why] + 2))
+    [ "$(num "$work/run" "$why")" -ge "$want" ] || fail "$why: $(num "$work/run" "$why") counted, want $want"
+  done
+  grep -q '"weights_finite": true' "$work/run/status.json" || fail "weights not finite"
+  sed -n 's/.*"rejected": \(.*\)}/\1/p' "$work/run/status.json"
+  ;;
+partitions)
+  # Two runs on one domain, different partitions: neither sees the other's data.
+  learner_run="$run-a" learner "$work/a"
+  learner_run="$run-b" learner "$work/b"
+  actor_run="$run-a" actor a1
+  wait_for 60 at_least "$work/a" updates 5 || fail "run a did not train"
+  sleep 2
+  [ "$(num "$work/b" updates)" -eq 0 ] || fail "run b updated on run a's data"
+  [ "$(num "$work/b" incarnations)" -eq 0 ] || fail "run b got fragments"
+  [ "$(num "$work/b" live_actors)" -eq 0 ] || fail "run b sees run a's actor"
+  [ "$(num "$work/a" live_actors)" -eq 1 ] || fail "run a sees $(num "$work/a" live_actors) actors"
+  echo "run a: $(num "$work/a" updates) updates; run b: 0 updates, 0 actors"
+  ;;
+netns)
+  # Learner and actor in two network namespaces joined by a bridge in a third, unicast
+  # peers from an XML configuration, multicast off.
+  if [ "$(id -u)" -ne 0 ] || ! command -v ip > /dev/null; then
+    echo "SKIPPED ($case_): needs root and iproute2 for network namespaces"
+    exit 0
+  fi
+  tag=$$
+  for ns in swl$tag swa$tag swb$tag; do ip netns add "$ns"; namespaces+=("$ns"); done
+  ip -n swb$tag link add br0 type bridge
+  ip -n swb$tag link set br0 up
+  for side in l a; do
+    ip link add v$side$tag type veth peer name b$side$tag
+    ip link set v$side$tag netns sw$side$tag
+    ip link set b$side$tag netns swb$tag
+    ip -n swb$tag link set b$side$tag master br0 up
+    ip -n sw$side$tag link set lo up
+  done
+  ip -n swl$tag addr add 10.231.7.1/24 dev vl$tag && ip -n swl$tag link set vl$tag up
+  ip -n swa$tag addr add 10.231.7.2/24 dev va$tag && ip -n swa$tag link set va$tag up
+  xml() {  # xml INTERFACE PEERS...
+    echo "<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface name=\"$1\"/></Interfaces>"
+    echo "<AllowMulticast>false</AllowMulticast><MaxMessageSize>65500B</MaxMessageSize><FragmentSize>65000B</FragmentSize></General>"
+    echo "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>50</MaxAutoParticipantIndex><Peers>"
+    shift
+    for p in "$@"; do echo "<Peer address=\"$p\"/>"; done
+    echo "</Peers></Discovery></Domain></CycloneDDS>"
+  }
+  xml vl$tag > "$work/learner.xml"
+  xml va$tag 10.231.7.1 > "$work/actor.xml"
+  prefix=(ip netns exec swl$tag env CYCLONEDDS_URI="file://$work/learner.xml")
+  learner "$work/run" --steps 100000000
+  prefix=(ip netns exec swa$tag env CYCLONEDDS_URI="file://$work/actor.xml")
+  actor a1
+  wait_for 90 at_least "$work/run" updates 5 || fail "no training across the namespaces"
+  [ "$(num "$work/run" incarnations)" -eq 1 ] || fail "no fragments across the bridge"
+  echo "across namespaces: $(num "$work/run" updates) updates from the actor at 10.231.7.2"
+  ;;
+*)
+  echo "unknown case $case_" >&2
+  exit 2
+  ;;
+esac
+echo "PASS ($case_)"

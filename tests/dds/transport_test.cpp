@@ -1,0 +1,163 @@
+// The DDS transport in one process over the built-in loopback configuration: fragments cut
+// into parts and put together again, RunSpec, weights and trajectories across, and runs in
+// other partitions unseen.
+#include "common/dds/transport.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+
+namespace swarm {
+namespace {
+
+// A fragment of 5 agents, 4 steps, obs 3, act 2, two sequences of 2 steps with 4 floats of
+// state; agent 1 and 3 end an episode at step 2.
+Fragment Sample() {
+  Fragment f;
+  f.actor = 77;
+  f.sequence = 9;
+  f.policy_version = 4;
+  f.steps = 4, f.agents = 5, f.obs_size = 3, f.act_size = 2;
+  auto fill = [](std::vector<float>* v, size_t n, float base) {
+    v->resize(n);
+    for (size_t i = 0; i < n; ++i) (*v)[i] = base + static_cast<float>(i);
+  };
+  fill(&f.obs, 5 * 5 * 3, 0);
+  fill(&f.actions, 4 * 5 * 2, 1000);
+  fill(&f.logp, 4 * 5, 2000);
+  fill(&f.rewards, 4 * 5, 3000);
+  f.dones.assign(20, 0);
+  f.dones[2 * 5 + 1] = f.dones[2 * 5 + 3] = 1;
+  fill(&f.final_obs, 2 * 3, 4000);
+  f.episode_returns = {1.5f, 2.5f};
+  fill(&f.initial_state, 2 * 5 * 4, 5000);
+  return f;
+}
+
+TEST(SplitFragment, PartsPutTogetherGiveTheFragmentBack) {
+  const Fragment f = Sample();
+  // About 2 agents per part: 3 parts.
+  const std::vector<Fragment> parts = SplitFragment(f, 2 * 4 * ((5 * 3) + 4 * 4 + 2 * 4) + 20, 4);
+  ASSERT_EQ(parts.size(), 3u);
+  Fragment back;
+  back.obs.assign(f.obs.size(), 0);
+  back.actions.assign(f.actions.size(), 0);
+  back.initial_state.assign(f.initial_state.size(), 0);
+  int agent = 0;
+  std::vector<float> finals;
+  for (const Fragment& p : parts) {
+    EXPECT_EQ(p.parts, 3u);
+    EXPECT_EQ(p.steps, 4);
+    EXPECT_EQ(p.episode_returns.empty(), p.part != 0);
+    for (int t = 0; t <= 4; ++t)
+      for (int a = 0; a < p.agents; ++a)
+        for (int k = 0; k < 3; ++k)
+          back.obs[(t * 5 + agent + a) * 3 + k] = p.obs[(t * p.agents + a) * 3 + k];
+    for (int t = 0; t < 4; ++t)
+      for (int a = 0; a < p.agents; ++a) {
+        for (int k = 0; k < 2; ++k)
+          back.actions[(t * 5 + agent + a) * 2 + k] = p.actions[(t * p.agents + a) * 2 + k];
+        EXPECT_EQ(p.rewards[t * p.agents + a], f.rewards[t * 5 + agent + a]);
+        EXPECT_EQ(p.dones[t * p.agents + a], f.dones[t * 5 + agent + a]);
+      }
+    for (int c = 0; c < 2; ++c)
+      for (int a = 0; a < p.agents; ++a)
+        for (int k = 0; k < 4; ++k)
+          back.initial_state[(c * 5 + agent + a) * 4 + k] =
+              p.initial_state[(c * p.agents + a) * 4 + k];
+    finals.insert(finals.end(), p.final_obs.begin(), p.final_obs.end());
+    agent += p.agents;
+  }
+  EXPECT_EQ(agent, 5);
+  EXPECT_EQ(back.obs, f.obs);
+  EXPECT_EQ(back.actions, f.actions);
+  EXPECT_EQ(back.initial_state, f.initial_state);
+  EXPECT_EQ(finals, f.final_obs);  // agents 1 and 3 are in parts 0 and 1, in order
+  const std::vector<Fragment> whole = SplitFragment(f, 1 << 20, 4);
+  ASSERT_EQ(whole.size(), 1u);
+  EXPECT_EQ(whole[0].obs, f.obs);
+}
+
+RunSpec Spec(const std::string& run) {
+  RunSpec s;
+  s.run_id = run;
+  s.learner = 5;
+  s.obs_size = 3;
+  s.act_size = 2;
+  s.scenario.set_name("tiny");
+  s.config.mutable_network()->add_hidden(8);
+  s.config.mutable_network()->set_lstm_size(2);  // 4 floats of state per agent
+  return s;
+}
+
+TEST(DdsTransport, RunSpecWeightsAndTrajectoriesCross) {
+  unsetenv("CYCLONEDDS_URI");
+  const std::string run = "transport-test-" + std::to_string(::getpid());
+  DdsLearnerTransport learner(Spec(run));
+  EXPECT_TRUE(learner.loopback_default());
+  auto policy = std::make_shared<PolicySnapshot>();
+  policy->version = 3;
+  policy->weights = {1, 2, 3};
+  policy->obs_mean = {0.5f};
+  policy->obs_inv_std = {2};
+  learner.PublishPolicy(policy);
+  // The actor starts after both were published: transient-local gives it the latest.
+  DdsActorTransport actor(run, 4242);
+  std::atomic<bool> stop{false};
+  RunSpec got;
+  ASSERT_TRUE(actor.WaitRunSpec(&got, stop));
+  EXPECT_EQ(got.scenario.name(), "tiny");
+  EXPECT_EQ(got.obs_size, 3);
+  EXPECT_EQ(got.config.network().lstm_size(), 2);
+  const auto w = actor.WaitPolicy(3);
+  ASSERT_TRUE(w);
+  EXPECT_EQ(w->weights, policy->weights);
+  EXPECT_EQ(w->obs_inv_std, policy->obs_inv_std);
+  // A fragment crosses whole, numbered by the transport.
+  const Fragment big = Sample();
+  ASSERT_TRUE(actor.Publish(big));
+  Fragment in;
+  ASSERT_TRUE(learner.Take(&in, std::chrono::seconds(5)));
+  EXPECT_EQ(in.actor, 4242u);
+  EXPECT_EQ(in.sequence, 0u);
+  EXPECT_EQ(in.policy_version, 4);
+  EXPECT_EQ(in.obs, big.obs);
+  EXPECT_EQ(in.dones, big.dones);
+  EXPECT_EQ(in.final_obs, big.final_obs);
+  EXPECT_EQ(in.initial_state, big.initial_state);
+  EXPECT_EQ(in.episode_returns, big.episode_returns);
+  // Heartbeats reach the learner.
+  ActorInfo beat;
+  beat.steps = 123;
+  for (int i = 0; i < 50 && learner.Actors().empty(); ++i) {
+    actor.Heartbeat(beat);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const std::vector<ActorInfo> live = learner.Actors();
+  ASSERT_EQ(live.size(), 1u);
+  EXPECT_EQ(live[0].actor, 4242u);
+  EXPECT_EQ(live[0].steps, 123u);
+}
+
+TEST(DdsTransport, AnotherRunsPartitionIsNotSeen) {
+  unsetenv("CYCLONEDDS_URI");
+  const std::string run = "partition-test-" + std::to_string(::getpid());
+  DdsLearnerTransport learner(Spec(run + "-a"));
+  DdsActorTransport actor(run + "-b", 99);
+  std::atomic<bool> stop{false};
+  std::thread timer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    stop = true;
+  });
+  RunSpec got;
+  EXPECT_FALSE(actor.WaitRunSpec(&got, stop));  // run a's spec never reaches run b
+  timer.join();
+  EXPECT_FALSE(actor.LearnerPresent());
+}
+
+}  // namespace
+}  // namespace swarm
