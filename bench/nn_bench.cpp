@@ -1,9 +1,8 @@
 // nn_bench: the networks' performance budgets (DESIGN.md "Performance budgets",
 // docs/benchmarks.md), each as a ratio against one core's FMA peak measured in the same run.
 //
-//   PEAK   one core's single-precision FMA rate: independent chains of vector FMAs (16 zmm
-//          with AVX-512, as -march=native gives on the reference machine; 12 ymm with
-//          AVX2), all in registers.
+//   PEAK   one core's single-precision FMA rate (bench/machine.h, shared with
+//          learner_bench).
 //   GEMM   the layer products at batch 1024 (one column per sample): forward y = W x,
 //          weight gradient dW += dy x^T and input gradient dx = W^T dy, for 128x128, 64x64,
 //          128x121 (the first layer on 121 observations) and 256x256 layers; nn::Gemm
@@ -20,25 +19,16 @@
 // Single-threaded. Times are steady_clock; each figure is the best of several repetitions
 // (--reps N, default 5: 10N peak runs, 4N GEMM blocks, 2N two-epoch PPO updates), because
 // the 2-core machine is shared with builds and the best run is the least disturbed one.
-#include <sys/resource.h>
-
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
-#include <fstream>
 #include <numeric>
 #include <string>
-#include <thread>
 #include <vector>
 
-#if defined(__AVX512F__) || defined(__AVX2__)
-#include <immintrin.h>
-#endif
-
+#include "bench/machine.h"
 #include "common/nn/adam.h"
 #include "common/nn/gaussian.h"
 #include "common/nn/gemm.h"
@@ -46,20 +36,12 @@
 #include "common/nn/parameters.h"
 #include "common/rng.h"
 
-#ifndef SWARM_BENCH_FLAGS
-#define SWARM_BENCH_FLAGS "(unknown)"
-#endif
-#ifndef SWARM_BENCH_BUILD_TYPE
-#define SWARM_BENCH_BUILD_TYPE "(unknown)"
-#endif
-#ifndef SWARM_BENCH_COMPILER
-#define SWARM_BENCH_COMPILER "(unknown)"
-#endif
-
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using swarm::Rng;
+using swarm::bench::Clock;
+using swarm::bench::MinorFaults;
+using swarm::bench::Seconds;
 using swarm::nn::Matrix;
 using swarm::nn::Vector;
 
@@ -102,34 +84,6 @@ Options Parse(int argc, char** argv) {
   return o;
 }
 
-double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
-
-std::string CpuInfo(const std::string& key) {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind(key, 0) == 0) {
-      const size_t colon = line.find(':');
-      return colon == std::string::npos ? "" : line.substr(colon + 2);
-    }
-  return "(unknown)";
-}
-
-long MinorFaults() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_minflt;
-}
-
-std::string LoadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
-
 Matrix Random(Eigen::Index rows, Eigen::Index cols, Rng* rng) {
   Matrix m(rows, cols);
   for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(rng->Normal());
@@ -155,70 +109,6 @@ double TimePerCall(F&& f, int reps) {
     best = std::min(best, Seconds(a, Clock::now()) / calls);
   }
   return best;
-}
-
-// ---- PEAK ----
-
-#if defined(__AVX512F__)
-constexpr int kChains = 16;  // of 32 vector registers
-constexpr int kLanes = 16;
-const char* kPeakKernel = "AVX-512 vfmadd (16 zmm chains)";
-using Packet = __m512;
-inline Packet Set1(float x) { return _mm512_set1_ps(x); }
-inline Packet Fma(Packet a, Packet b, Packet c) { return _mm512_fmadd_ps(a, b, c); }
-inline float Sum(Packet a) {
-  alignas(64) float v[16];
-  _mm512_store_ps(v, a);
-  return std::accumulate(v, v + 16, 0.0f);
-}
-#elif defined(__AVX2__) && defined(__FMA__)
-constexpr int kChains = 12;  // of 16 vector registers: more would spill
-constexpr int kLanes = 8;
-const char* kPeakKernel = "AVX2 vfmadd (12 ymm chains)";
-using Packet = __m256;
-inline Packet Set1(float x) { return _mm256_set1_ps(x); }
-inline Packet Fma(Packet a, Packet b, Packet c) { return _mm256_fmadd_ps(a, b, c); }
-inline float Sum(Packet a) {
-  alignas(32) float v[8];
-  _mm256_store_ps(v, a);
-  return std::accumulate(v, v + 8, 0.0f);
-}
-#else
-constexpr int kChains = 12;
-constexpr int kLanes = 1;
-const char* kPeakKernel = "scalar fma (no AVX2/AVX-512 at compile time)";
-using Packet = float;
-inline Packet Set1(float x) { return x; }
-inline Packet Fma(Packet a, Packet b, Packet c) { return std::fma(a, b, c); }
-inline float Sum(Packet a) { return a; }
-#endif
-
-// kChains independent accumulators, each acc = acc * a + b: enough chains to cover the FMA
-// latency on both pipes, nothing touching memory.
-__attribute__((noinline)) float FmaChains(int64_t iterations, float seed) {
-  Packet acc[kChains];
-  for (int c = 0; c < kChains; ++c) acc[c] = Set1(seed + 0.001f * c);
-  const Packet a = Set1(0.9999999f), b = Set1(1e-7f);
-  for (int64_t i = 0; i < iterations; ++i) {
-#pragma GCC unroll 16
-    for (int c = 0; c < kChains; ++c) acc[c] = Fma(acc[c], a, b);
-  }
-  float total = 0;
-  for (int c = 0; c < kChains; ++c) total += Sum(acc[c]);
-  return total;
-}
-
-// Short runs, many of them: the best is a run no other process interrupted.
-double MeasurePeak(const Options& o) {
-  const int64_t iterations = 1'000'000;  // about 2.5 ms at 200 GFLOP/s
-  volatile float sink = 0;
-  double best = 1e30;
-  for (int r = 0; r < std::max(30, 10 * o.reps); ++r) {
-    const auto a = Clock::now();
-    sink = sink + FmaChains(iterations, 1.0f + r);
-    best = std::min(best, Seconds(a, Clock::now()));
-  }
-  return 2.0 * kLanes * kChains * static_cast<double>(iterations) / best * 1e-9;
 }
 
 // ---- GEMM ----
@@ -398,22 +288,10 @@ PpoResult BenchPpo(const std::vector<int>& hidden, const Options& o) {
 int main(int argc, char** argv) {
   const Options o = Parse(argc, argv);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
-  std::printf("nn_bench  (docs/benchmarks.md)\n");
-  std::printf("cpu:       %s (family %s, model %s), %u logical cpus\n",
-              CpuInfo("model name").c_str(), CpuInfo("cpu family").c_str(),
-              CpuInfo("model\t").c_str(), std::thread::hardware_concurrency());
-  std::printf("compiler:  %s, build type %s, Eigen %d.%d.%d\n", SWARM_BENCH_COMPILER,
-              SWARM_BENCH_BUILD_TYPE, EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION,
-              EIGEN_MINOR_VERSION);
-  std::printf("flags:     %s\n", SWARM_BENCH_FLAGS);
-  std::printf("SIMD:      %s\n", Eigen::SimdInstructionSetsInUse());
-  std::printf("threads:   1; best of %d repetitions per figure\n", o.reps);
-  std::printf("loadavg:   %s at start\n", LoadAverage().c_str());
-  if (std::atof(LoadAverage().c_str()) > 1.5)
-    std::printf("warning:   the machine is busy; every figure is a best-of, but ratios may move\n");
+  swarm::bench::PrintMachine("nn_bench", o.reps);
 
-  const double peak = MeasurePeak(o);
-  std::printf("\nPEAK  %s: %.1f GFLOP/s\n", kPeakKernel, peak);
+  const double peak = swarm::bench::MeasurePeak(std::max(30, 10 * o.reps));
+  std::printf("\nPEAK  %s: %.1f GFLOP/s\n", swarm::bench::kPeakKernel, peak);
 
   const bool run_gemm = o.only.empty() || o.only == "gemm";
   const bool run_ppo = o.only.empty() || o.only == "ppo";
@@ -453,7 +331,7 @@ int main(int argc, char** argv) {
     ppo_ok = std::min(ppo3x128.epoch_rate[0], ppo3x128.epoch_rate[1]) >= kPpoBudget;
   }
 
-  std::printf("\nloadavg:   %s at end\n", LoadAverage().c_str());
+  std::printf("\nloadavg:   %s at end\n", swarm::bench::LoadAverage().c_str());
   if (run_gemm)
     std::printf(
         "budget:    GEMM phases >= 50%% of peak: layer products (128x128, 64x64, worst) "

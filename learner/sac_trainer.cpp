@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <span>
 
 #include "common/nn/gaussian.h"
 #include "common/nn/schedule.h"
@@ -20,6 +21,12 @@ void SoftUpdate(const nn::ParameterSet& from, nn::ParameterSet* to, float tau) {
     t = tau * from.tensors()[i]->value + (1.0f - tau) * t;
   }
 }
+
+// The floats of a 1 x B row or a vector, for the per-sample losses of sac.h.
+std::span<const float> Floats(const nn::Matrix& m) { return {m.data(), size_t(m.size())}; }
+std::span<const float> Floats(const nn::Vector& v) { return {v.data(), size_t(v.size())}; }
+std::span<float> Floats(nn::Matrix* m) { return {m->data(), size_t(m->size())}; }
+std::span<float> Floats(nn::Vector* v) { return {v->data(), size_t(v->size())}; }
 
 }  // namespace
 
@@ -54,6 +61,20 @@ SacTrainer::SacTrainer(const TrainConfig& config, int obs_size, int act_size, ui
   next_obs_.resize(capacity_ * obs_size_);
   actions_.resize(capacity_ * act_size_);
   rewards_.resize(capacity_);
+  const int b = config.batch_size(), in = obs_size + act_size;
+  w_.idx.resize(b);
+  w_.obs.resize(obs_size, b);
+  w_.next_obs.resize(obs_size, b);
+  w_.xa.resize(in, b);
+  w_.xn.resize(in, b);
+  for (nn::Matrix* m : {&w_.mean, &w_.ls, &w_.raw_ls, &w_.eps, &w_.action, &w_.daction})
+    m->resize(act_size, b);
+  for (nn::Matrix* m : {&w_.dq, &w_.dq1, &w_.dq2}) m->resize(1, b);
+  w_.dpolicy.resize(2 * act_size, b);
+  w_.dlogp.resize(b);
+  w_.rewards.resize(b);
+  w_.targets.resize(b);
+  w_.dones.assign(b, 0);
 }
 
 void SacTrainer::Add(const Fragment& f) {
@@ -82,60 +103,57 @@ void SacTrainer::Add(const Fragment& f) {
 
 bool SacTrainer::Ready() const { return owed_ >= 1.0; }
 
-void SacTrainer::Gather(const std::vector<int>& idx, bool next, nn::Matrix* x) const {
-  const std::vector<float>& src = next ? next_obs_ : obs_;
-  x->resize(obs_size_ + act_size_, static_cast<int>(idx.size()));
-  for (size_t j = 0; j < idx.size(); ++j) {
-    const float* o = &src[static_cast<size_t>(idx[j]) * obs_size_];
-    for (int k = 0; k < obs_size_; ++k)
-      (*x)(k, j) = mean_obs_.empty()
-                       ? o[k]
-                       : std::clamp((o[k] - mean_obs_[k]) * inv_std_obs_[k], -10.0f, 10.0f);
-    for (int k = 0; k < act_size_; ++k)
-      (*x)(obs_size_ + k, j) = next ? 0.0f : actions_[static_cast<size_t>(idx[j]) * act_size_ + k];
+void SacTrainer::SampleBatch() {
+  for (int& i : w_.idx) i = static_cast<int>(rng_.Below(size_));
+  const float* mean = mean_obs_.empty() ? nullptr : mean_obs_.data();
+  const float* inv_std = inv_std_obs_.data();
+  auto normalized = [n = obs_size_, mean, inv_std](const float* raw, float* __restrict x) {
+    if (mean == nullptr) {
+      std::copy_n(raw, n, x);
+    } else {
+      for (int k = 0; k < n; ++k) x[k] = std::clamp((raw[k] - mean[k]) * inv_std[k], -10.0f, 10.0f);
+    }
+  };
+  for (size_t j = 0; j < w_.idx.size(); ++j) {
+    const size_t row = static_cast<size_t>(w_.idx[j]);
+    normalized(&obs_[row * obs_size_], w_.obs.col(j).data());
+    normalized(&next_obs_[row * obs_size_], w_.next_obs.col(j).data());
+    std::copy_n(&actions_[row * act_size_], act_size_, w_.xa.col(j).data() + obs_size_);
+    w_.rewards[j] = rewards_[row];
   }
+  w_.xa.topRows(obs_size_) = w_.obs;
+  w_.xn.topRows(obs_size_) = w_.next_obs;
+}
+
+void SacTrainer::SplitPolicyOutput(const nn::Matrix& out, nn::Matrix* mean, nn::Matrix* ls,
+                                   nn::Matrix* raw_ls) const {
+  *mean = out.topRows(act_size_);
+  *ls = out.bottomRows(act_size_).cwiseMax(-20.0f).cwiseMin(2.0f);
+  if (raw_ls != nullptr) *raw_ls = out.bottomRows(act_size_);
+}
+
+void SacTrainer::FillNoise(nn::Matrix* eps) {
+  for (Eigen::Index i = 0; i < eps->size(); ++i) eps->data()[i] = static_cast<float>(rng_.Normal());
 }
 
 void SacTrainer::GradientStep(float lr, UpdateStats* s) {
-  const int b = config_.batch_size();
-  std::vector<int> idx(b);
-  for (int& i : idx) i = static_cast<int>(rng_.Below(size_));
-  nn::Matrix xa, xn;  // (obs; action) of the batch, and (next obs; next action)
-  Gather(idx, false, &xa);
-  Gather(idx, true, &xn);
+  SampleBatch();
   const float alpha = std::exp(log_alpha_.value(0, 0));
-  auto noise = [&](nn::Matrix* m) {
-    m->resize(act_size_, b);
-    for (int j = 0; j < b; ++j)
-      for (int k = 0; k < act_size_; ++k) (*m)(k, j) = static_cast<float>(rng_.Normal());
-  };
-  // Targets from the next observations.
-  nn::Matrix out, eps, a_next, q1n, q2n;
-  nn::Vector logp_next;
-  policy_.mean_net().Infer(xn.topRows(obs_size_), &out);
-  const nn::Matrix mean_n = out.topRows(act_size_);
-  const nn::Matrix ls_n = out.bottomRows(act_size_).cwiseMax(-20.0f).cwiseMin(2.0f);
-  noise(&eps);
-  nn::SquashedSample(mean_n, ls_n, eps, &a_next, &logp_next);
-  xn.bottomRows(act_size_) = a_next;
-  q1_target_.Infer(xn, &q1n);
-  q2_target_.Infer(xn, &q2n);
-  std::vector<float> r(b), y(b), q1v(b), q2v(b), lpn(b), dq(b);
-  std::vector<unsigned char> done(b, 0);
-  for (int j = 0; j < b; ++j) {
-    r[j] = rewards_[idx[j]];
-    q1v[j] = q1n(0, j), q2v[j] = q2n(0, j), lpn[j] = logp_next(j);
-  }
-  SacTargets(r, done, q1v, q2v, lpn, alpha, config_.sac().gamma(), y);
+  // Targets from the next observations, with a fresh action from the current policy.
+  policy_.mean_net().Infer(w_.next_obs, &w_.out);
+  SplitPolicyOutput(w_.out, &w_.mean, &w_.ls, nullptr);
+  FillNoise(&w_.eps);
+  nn::SquashedSample(w_.mean, w_.ls, w_.eps, &w_.action, &w_.logp);
+  w_.xn.bottomRows(act_size_) = w_.action;
+  q1_target_.Infer(w_.xn, &w_.q1);
+  q2_target_.Infer(w_.xn, &w_.q2);
+  SacTargets(w_.rewards, w_.dones, Floats(w_.q1), Floats(w_.q2), Floats(w_.logp), alpha,
+             config_.sac().gamma(), w_.targets);
   // Critics.
   float qloss = 0;
-  nn::Matrix dout(1, b);
   for (nn::Mlp* q : {&q1_, &q2_}) {
-    const nn::Matrix& qv = q->Forward(xa);
-    for (int j = 0; j < b; ++j) q1v[j] = qv(0, j);
-    qloss += QLoss(q1v, y, dq);
-    for (int j = 0; j < b; ++j) dout(0, j) = dq[j];
-    q->Backward(dout);
+    qloss += QLoss(Floats(q->Forward(w_.xa)), w_.targets, Floats(&w_.dq));
+    q->Backward(w_.dq);
   }
   if (std::isfinite(qloss) && q_params_.GradFinite()) {
     q_params_.ClipGradNorm(config_.max_grad_norm());
@@ -145,39 +163,25 @@ void SacTrainer::GradientStep(float lr, UpdateStats* s) {
   }
   q_params_.ZeroGrad();
   // Policy, through the critics by the reparameterised action.
-  const nn::Matrix& po = policy_.mean_net().Forward(xa.topRows(obs_size_));
-  const nn::Matrix mean = po.topRows(act_size_);
-  const nn::Matrix raw_ls = po.bottomRows(act_size_);
-  const nn::Matrix ls = raw_ls.cwiseMax(-20.0f).cwiseMin(2.0f);
-  nn::Matrix a_new;
-  nn::Vector logp;
-  noise(&eps);
-  nn::SquashedSample(mean, ls, eps, &a_new, &logp);
-  nn::Matrix xp = xa;
-  xp.bottomRows(act_size_) = a_new;
-  const nn::Matrix q1p = q1_.Forward(xp);
-  const nn::Matrix q2p = q2_.Forward(xp);
-  std::vector<float> lp(b), dlp(b), dq1(b), dq2(b);
-  for (int j = 0; j < b; ++j) lp[j] = logp(j), q1v[j] = q1p(0, j), q2v[j] = q2p(0, j);
-  const float ploss = SacPolicyLoss(lp, q1v, q2v, alpha, dlp, dq1, dq2);
-  nn::Matrix dx1, dx2;
-  for (int j = 0; j < b; ++j) dout(0, j) = dq1[j];
-  q1_.Backward(dout, &dx1);
-  for (int j = 0; j < b; ++j) dout(0, j) = dq2[j];
-  q2_.Backward(dout, &dx2);
+  SplitPolicyOutput(policy_.mean_net().Forward(w_.obs), &w_.mean, &w_.ls, &w_.raw_ls);
+  FillNoise(&w_.eps);
+  nn::SquashedSample(w_.mean, w_.ls, w_.eps, &w_.action, &w_.logp);
+  w_.xa.bottomRows(act_size_) = w_.action;
+  const nn::Matrix& q1p = q1_.Forward(w_.xa);
+  const nn::Matrix& q2p = q2_.Forward(w_.xa);
+  const float ploss = SacPolicyLoss(Floats(w_.logp), Floats(q1p), Floats(q2p), alpha,
+                                    Floats(&w_.dlogp), Floats(&w_.dq1), Floats(&w_.dq2));
+  q1_.Backward(w_.dq1, &w_.dx1);
+  q2_.Backward(w_.dq2, &w_.dx2);
   q_params_.ZeroGrad();  // the critics only pass the gradient on to the action
-  const nn::Matrix daction = dx1.bottomRows(act_size_) + dx2.bottomRows(act_size_);
-  const nn::Vector dlogp = Eigen::Map<const nn::Vector>(dlp.data(), b);
-  nn::Matrix dmean, dls;
-  nn::SquashedSampleBackward(mean, ls, eps, daction, dlogp, &dmean, &dls);
+  w_.daction = w_.dx1.bottomRows(act_size_) + w_.dx2.bottomRows(act_size_);
+  nn::SquashedSampleBackward(w_.mean, w_.ls, w_.eps, w_.daction, w_.dlogp, &w_.dmean, &w_.dls);
   // The clamp of log_std passes no gradient where it is active.
-  for (int j = 0; j < b; ++j)
-    for (int k = 0; k < act_size_; ++k)
-      if (raw_ls(k, j) < -20.0f || raw_ls(k, j) > 2.0f) dls(k, j) = 0;
-  nn::Matrix dpo(2 * act_size_, b);
-  dpo.topRows(act_size_) = dmean;
-  dpo.bottomRows(act_size_) = dls;
-  policy_.mean_net().Backward(dpo);
+  for (Eigen::Index i = 0; i < w_.dls.size(); ++i)
+    if (w_.raw_ls.data()[i] < -20.0f || w_.raw_ls.data()[i] > 2.0f) w_.dls.data()[i] = 0;
+  w_.dpolicy.topRows(act_size_) = w_.dmean;
+  w_.dpolicy.bottomRows(act_size_) = w_.dls;
+  policy_.mean_net().Backward(w_.dpolicy);
   if (std::isfinite(ploss) && policy_params_.GradFinite()) {
     policy_params_.ClipGradNorm(config_.max_grad_norm());
     policy_adam_->Step(lr);
@@ -187,16 +191,16 @@ void SacTrainer::GradientStep(float lr, UpdateStats* s) {
   policy_params_.ZeroGrad();
   // Entropy coefficient.
   float dla = 0;
-  AlphaLoss(log_alpha_.value(0, 0), lp, target_entropy_, &dla);
+  AlphaLoss(log_alpha_.value(0, 0), Floats(w_.logp), target_entropy_, &dla);
   log_alpha_.grad(0, 0) = dla;
   if (std::isfinite(dla)) alpha_adam_->Step(lr);
   alpha_params_.ZeroGrad();
   SoftUpdate(q_params_, &q_target_params_, config_.sac().tau());
   double mean_logp = 0;
-  for (float l : lp) mean_logp += l;
+  for (float l : Floats(w_.logp)) mean_logp += l;
   s->policy_loss += ploss;
   s->value_loss += qloss;
-  s->entropy += static_cast<float>(-mean_logp / b);
+  s->entropy += static_cast<float>(-mean_logp / w_.logp.size());
 }
 
 UpdateStats SacTrainer::Update(double progress) {

@@ -36,7 +36,14 @@ class SacTrainer : public Trainer {
 
  private:
   void GradientStep(float lr, UpdateStats* s);
-  void Gather(const std::vector<int>& idx, bool next, nn::Matrix* x) const;
+  // Draws the batch's replay indices and fills the workspace's observations (normalised),
+  // next observations, stored actions and rewards.
+  void SampleBatch();
+  // out (2 act x B, the policy's output) -> mean and clamped log_std; raw_ls keeps the
+  // unclamped rows when not null.
+  void SplitPolicyOutput(const nn::Matrix& out, nn::Matrix* mean, nn::Matrix* ls,
+                         nn::Matrix* raw_ls) const;
+  void FillNoise(nn::Matrix* eps);
 
   TrainConfig config_;
   int obs_size_, act_size_;
@@ -55,6 +62,23 @@ class SacTrainer : public Trainer {
   int64_t capacity_, size_ = 0, next_ = 0;
   std::vector<float> obs_, next_obs_, actions_, rewards_;
   std::vector<float> mean_obs_, inv_std_obs_;
+
+  // A gradient step's scratch, sized for the batch in the constructor: GradientStep does
+  // not allocate.
+  struct Workspace {
+    std::vector<int> idx;      // replay rows of the batch
+    nn::Matrix obs, next_obs;  // normalised, obs x B: the policy's inputs
+    // The critics' inputs: xa = (obs; stored action), then (obs; new action) in the policy
+    // step; xn = (next obs; next action).
+    nn::Matrix xa, xn;
+    nn::Matrix out, mean, ls, raw_ls, eps;    // the policy's output, its Gaussian, the noise
+    nn::Matrix action, q1, q2;                // sampled actions (act x B), Q values (1 x B)
+    nn::Matrix dq, dq1, dq2, dx1, dx2;        // critic gradients: dL/dQ (1 x B), dL/d(obs; act)
+    nn::Matrix daction, dmean, dls, dpolicy;  // dL/d of the sample, its Gaussian, the output
+    nn::Vector logp, dlogp;
+    std::vector<float> rewards, targets;
+    std::vector<unsigned char> dones;  // all 0: time-limit ends still bootstrap
+  } w_;
 };
 
 }  // namespace swarm
