@@ -31,3 +31,7 @@ foreach(_bench world_bench nn_bench learner_bench)
     SWARM_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
     SWARM_BENCH_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
 endforeach()
+
+# DDS on its own, each side a process (bench/dds_bench.sh runs it against ddsperf).
+add_executable(dds_bench dds_bench.cpp)
+target_link_libraries(dds_bench PRIVATE swarm_dds)

@@ -226,6 +226,7 @@ LocalRunResult RunLearner(const TrainConfig& config, const Scenario& scenario,
   };
   poll_actors();
   write_status(0);
+  Fragment f;  // reused: a transport that copies into it keeps its memory
   while (steps < total && !(opt.stop && opt.stop->load())) {
     const auto now = std::chrono::steady_clock::now();
     if (now - last_poll > std::chrono::seconds(1)) {
@@ -233,7 +234,6 @@ LocalRunResult RunLearner(const TrainConfig& config, const Scenario& scenario,
       last_poll = now;
       write_status(std::chrono::duration<double>(now - start).count());
     }
-    Fragment f;
     if (!transport.Take(&f, std::chrono::milliseconds(200))) continue;
     const std::string why = intake.Check(f, obs_size, act_size, config, trainer.version(),
                                          config.synchronous() ? 0 : config.max_policy_lag());

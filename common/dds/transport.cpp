@@ -1,6 +1,8 @@
 #include "common/dds/transport.h"
 
 #include <algorithm>
+#include <cstring>
+#include <span>
 #include <thread>
 
 #include "idl/swarm.h"
@@ -24,6 +26,12 @@ auto Copy(const Seq& s) {
   return std::vector<T>(s._buffer, s._buffer + s._length);
 }
 
+// Copies into `v`, keeping its memory when it is big enough.
+template <typename Seq, typename T>
+void CopyInto(const Seq& s, std::vector<T>* v) {
+  v->assign(s._buffer, s._buffer + s._length);
+}
+
 std::vector<uint8_t> Bytes(const std::string& s) { return {s.begin(), s.end()}; }
 
 // The heartbeat's fields, between ActorInfo and the wire's ActorStatus.
@@ -45,14 +53,14 @@ void FromWire(const swarm_wire_Trajectory& t, Fragment* f) {
   f->agents = static_cast<int>(t.agents);
   f->obs_size = static_cast<int>(t.obs_size);
   f->act_size = static_cast<int>(t.act_size);
-  f->obs = Copy(t.obs);
-  f->actions = Copy(t.actions);
-  f->logp = Copy(t.logp);
-  f->rewards = Copy(t.rewards);
-  f->dones = Copy(t.dones);
-  f->final_obs = Copy(t.final_obs);
-  f->episode_returns = Copy(t.episode_returns);
-  f->initial_state = Copy(t.initial_state);
+  CopyInto(t.obs, &f->obs);
+  CopyInto(t.actions, &f->actions);
+  CopyInto(t.logp, &f->logp);
+  CopyInto(t.rewards, &f->rewards);
+  CopyInto(t.dones, &f->dones);
+  CopyInto(t.final_obs, &f->final_obs);
+  CopyInto(t.episode_returns, &f->episode_returns);
+  CopyInto(t.initial_state, &f->initial_state);
   f->part = t.part;
   f->parts = t.parts;
 }
@@ -73,6 +81,13 @@ bool TakeOne(dds_entity_t reader, const char* what, Use use) {
 }  // namespace
 
 std::string PartitionOf(const std::string& run_id) { return "swarm." + run_id; }
+
+size_t WireBytes(const Fragment& f) {
+  return sizeof(float) * (f.obs.size() + f.actions.size() + f.logp.size() + f.rewards.size() +
+                          f.final_obs.size() + f.episode_returns.size() +
+                          f.initial_state.size()) +
+         f.dones.size();
+}
 
 std::vector<Fragment> SplitFragment(const Fragment& f, size_t max_bytes, size_t state_floats) {
   const size_t steps = f.steps, n = f.agents, obs = f.obs_size, act = f.act_size;
@@ -139,7 +154,10 @@ DdsLearnerTransport::DdsLearnerTransport(const RunSpec& spec, dds_domainid_t dom
       status_reader_(dds::MakeReader(participant_, &swarm_wire_ActorStatus_desc,
                                      "swarm_ActorStatus", PartitionOf(spec.run_id),
                                      dds::TopicQos::kHeartbeat)),
-      trajectory_wait_(participant_, trajectory_reader_.entity.get()) {
+      trajectory_wait_(participant_, trajectory_reader_.entity.get()),
+      take_buf_(dds_alloc(sizeof(swarm_wire_Trajectory))) {
+  if (take_buf_ == nullptr) throw dds::DdsError("out of memory for a trajectory sample");
+  std::memset(take_buf_, 0, sizeof(swarm_wire_Trajectory));
   const std::vector<uint8_t> scenario = Bytes(spec.scenario.SerializeAsString()),
                              config = Bytes(spec.config.SerializeAsString());
   swarm_wire_RunSpec w{};
@@ -185,17 +203,22 @@ bool DdsLearnerTransport::Take(Fragment* f, std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   while (!closed_) {
     bool got = false;
-    const bool any =
-        TakeOne<swarm_wire_Trajectory>(trajectory_reader_.entity.get(), "dds_take Trajectory",
-                                       [&](const swarm_wire_Trajectory& t) {
-                                         if (t.run_id == nullptr || spec_.run_id != t.run_id) {
-                                           std::lock_guard lock(mu_);
-                                           ++rejected_["run-id"];
-                                           return;
-                                         }
-                                         FromWire(t, f);
-                                         got = true;
-                                       });
+    // Into the same sample every time: Cyclone reuses its sequences' memory.
+    void* buf[1] = {take_buf_};
+    dds_sample_info_t info[1];
+    const dds_return_t n = dds::Check(
+        dds_take(trajectory_reader_.entity.get(), buf, info, 1, 1), "dds_take Trajectory");
+    const bool any = n > 0;
+    if (any && info[0].valid_data) {
+      const auto& t = *static_cast<const swarm_wire_Trajectory*>(take_buf_);
+      if (t.run_id == nullptr || spec_.run_id != t.run_id) {
+        std::lock_guard lock(mu_);
+        ++rejected_["run-id"];
+      } else {
+        FromWire(t, f);
+        got = true;
+      }
+    }
     if (got) return true;
     if (any) continue;
     const auto left =
@@ -344,7 +367,11 @@ bool DdsActorTransport::LearnerPresent() {
 }
 
 bool DdsActorTransport::Publish(Fragment fragment) {
-  for (Fragment& part : SplitFragment(fragment, kMaxSampleBytes, state_floats_)) {
+  // A fragment that fits one sample goes as it is (no copy); a bigger one in parts.
+  std::vector<Fragment> parts;
+  if (fragment.agents > 1 && WireBytes(fragment) > kMaxSampleBytes)
+    parts = SplitFragment(fragment, kMaxSampleBytes, state_floats_);
+  for (Fragment& part : parts.empty() ? std::span<Fragment>(&fragment, 1) : std::span(parts)) {
     // No learner: wait for one rather than write into nothing.
     while (!closed_ && !LearnerPresent())
       std::this_thread::sleep_for(std::chrono::milliseconds(50));

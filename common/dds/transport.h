@@ -32,6 +32,9 @@ struct RunSpec {
 
 std::string PartitionOf(const std::string& run_id);
 
+// The payload bytes of a fragment on the wire.
+size_t WireBytes(const Fragment& f);
+
 // Cuts `f` into parts of whole agents whose payload stays within max_bytes (at least one agent
 // each); `state_floats` is a recurrent policy's state per agent (0: none). One part (f
 // itself, part 0 of 1) when it fits.
@@ -70,6 +73,7 @@ class DdsLearnerTransport : public Transport {
   std::mutex mu_;
   std::map<uint64_t, ActorInfo> actors_;
   std::map<std::string, int64_t> rejected_;
+  void* take_buf_;  // a swarm_wire_Trajectory that every Take deserialises into
 };
 
 class DdsActorTransport : public Transport {
@@ -92,7 +96,7 @@ class DdsActorTransport : public Transport {
   void Heartbeat(const ActorInfo& status);
   // Whether a learner's trajectory reader is matched now.
   bool LearnerPresent();
-  static constexpr int kWriterDepth = 16;  // unacknowledged trajectory samples per actor
+  static constexpr int kWriterDepth = 8;  // unacknowledged trajectory samples per actor
 
  private:
   // Takes any new weights sample; true when one was taken.
