@@ -84,8 +84,7 @@ std::string PartitionOf(const std::string& run_id) { return "swarm." + run_id; }
 
 size_t WireBytes(const Fragment& f) {
   return sizeof(float) * (f.obs.size() + f.actions.size() + f.logp.size() + f.rewards.size() +
-                          f.final_obs.size() + f.episode_returns.size() +
-                          f.initial_state.size()) +
+                          f.final_obs.size() + f.episode_returns.size() + f.initial_state.size()) +
          f.dones.size();
 }
 
@@ -206,8 +205,8 @@ bool DdsLearnerTransport::Take(Fragment* f, std::chrono::milliseconds timeout) {
     // Into the same sample every time: Cyclone reuses its sequences' memory.
     void* buf[1] = {take_buf_};
     dds_sample_info_t info[1];
-    const dds_return_t n = dds::Check(
-        dds_take(trajectory_reader_.entity.get(), buf, info, 1, 1), "dds_take Trajectory");
+    const dds_return_t n = dds::Check(dds_take(trajectory_reader_.entity.get(), buf, info, 1, 1),
+                                      "dds_take Trajectory");
     const bool any = n > 0;
     if (any && info[0].valid_data) {
       const auto& t = *static_cast<const swarm_wire_Trajectory*>(take_buf_);
