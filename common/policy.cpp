@@ -31,7 +31,6 @@ GaussianPolicy::GaussianPolicy(int obs_size, int act_size, const Network& networ
             squashed ? 2 * act_size : act_size, ActivationOf(network.activation()), init_rng,
             0.01f) {
   if (network.lstm_size() > 0) {
-    if (squashed) throw std::invalid_argument("GaussianPolicy: no recurrent squashed policy");
     if (network.hidden_size() == 0)
       throw std::invalid_argument("GaussianPolicy: a recurrent policy needs hidden layers");
     const std::vector<int> hidden(network.hidden().begin(), network.hidden().end() - 1);
@@ -90,6 +89,14 @@ const nn::Matrix& GaussianPolicy::ForwardMean(const nn::Matrix& x, int steps, co
   const nn::Matrix& f = trunk_->Forward(x);
   lstm_->Forward(f, steps, *h0, *c0, &hs_, keep);
   return mean_.Forward(hs_);
+}
+
+void GaussianPolicy::NextStepMean(const nn::Matrix& x_next, nn::Matrix* out) {
+  trunk_->Infer(x_next, &next_features_);
+  next_h_ = hs_;
+  next_c_ = lstm_->cell();
+  lstm_->Step(next_features_, &next_h_, &next_c_);
+  mean_.Infer(next_h_, out);
 }
 
 void GaussianPolicy::BackwardMean(const nn::Matrix& dmean) {

@@ -4,10 +4,10 @@
 // the log standard deviation of a tanh-squashed Gaussian. Actors sample from it; the
 // learner trains its parameters.
 //
-// With network.lstm_size > 0 the policy is recurrent (Table 8, PPO and TPPO): the hidden
-// layers, all activated, feed an LSTM whose output a linear layer maps to the mean. Each
-// row (agent) then carries a state, h and c; actors keep it from step to step and zero it
-// when an episode ends.
+// With network.lstm_size > 0 the policy is recurrent (Table 8: cppo with PPO, csac with
+// SAC): the hidden layers, all activated, feed an LSTM whose output a linear layer maps to
+// the mean (and, squashed, the log standard deviation). Each row (agent) then carries a
+// state, h and c; actors keep it from step to step and zero it when an episode ends.
 #pragma once
 
 #include <optional>
@@ -59,6 +59,11 @@ class GaussianPolicy {
   const nn::Matrix& memory() const { return lstm_->entering_hidden(); }
   // Recurrent, after ForwardMean: the LSTM's output at each column's step (memory x cols).
   const nn::Matrix& lstm_output() const { return hs_; }
+  // Recurrent, after ForwardMean: the output for one step further in every column, i.e. for
+  // x_next (obs x cols, normalised) entering with the state each column's step left (no
+  // reset: x_next continues the same episode). SAC's targets take the next action from it.
+  // ForwardMean's cache is left alone; no allocation while cols stays the same.
+  void NextStepMean(const nn::Matrix& x_next, nn::Matrix* out);
 
   // Actor side, recurrent policies: the per-row state that Act carries. Act starts it at
   // zero when the number of rows changes.
@@ -91,6 +96,7 @@ class GaussianPolicy {
   std::optional<nn::Lstm> lstm_;
   nn::Matrix h_, c_;                            // Act's state, memory x rows
   nn::Matrix features_, hs_, dhs_, dfeatures_;  // ForwardMean / BackwardMean buffers
+  nn::Matrix next_features_, next_h_, next_c_;  // NextStepMean's
   nn::Tensor log_std_;
   int64_t num_weights_ = 0;
   std::vector<float> obs_mean_, obs_inv_std_;

@@ -32,6 +32,9 @@ class Lstm {
   // After Forward: the hidden state that entered each step (hidden x steps*B, resets
   // applied), i.e. h_{t-1} in step t's columns and h0 in step 0's.
   const Matrix& entering_hidden() const { return h_prev_; }
+  // After Forward: the cell state after each column's step (hidden x steps*B), c_t in step
+  // t's columns; with the hs of Forward, the state a further step would start from.
+  const Matrix& cell() const { return c_; }
   // One inference step for x of in x B: h and c (hidden x B) are updated in place. No heap
   // allocation while the batch size stays the same.
   void Step(const Matrix& x, Matrix* h, Matrix* c);
