@@ -25,14 +25,14 @@ void ValidateTrainConfig(const TrainConfig& c, const TextProtoFile* file) {
     k.InRange("network.hidden[" + std::to_string(i) + "]", n.hidden(i), 1, 4096);
   k.InRange("network.lstm_size", n.lstm_size(), 0, 4096);
   k.InRange("network.sequence_length", n.sequence_length(), 1, 1024);
-  if (n.lstm_size() > 0 && c.algorithm() == SAC)
-    k.Fail("network.lstm_size",
-           "LSTM policies train with PPO and TPPO; recurrent SAC (configs/csac.pbtxt) is not "
-           "built yet");
-  if (n.lstm_size() > 0 && c.algorithm() != SAC && c.batch_size() < n.sequence_length())
+  // Recurrent policies (PPO, TPPO and SAC) train on whole sequences.
+  if (n.lstm_size() > 0 && c.batch_size() < n.sequence_length())
     k.Fail("batch_size", "is smaller than network.sequence_length (" +
                              std::to_string(n.sequence_length()) +
                              "): a minibatch holds whole sequences");
+  if (n.lstm_size() > 0 && c.algorithm() == SAC && c.buffer_size() < c.batch_size())
+    k.Fail("buffer_size", "is smaller than batch_size (" + std::to_string(c.batch_size()) +
+                              "): the replay buffer holds whole sequences");
   k.InRange("network.init_log_std", n.init_log_std(), -5, 2);
   const PpoParams& p = c.ppo();
   k.InRange("ppo.clip", p.clip(), 1e-4, 1);

@@ -22,6 +22,19 @@ void SoftUpdate(const nn::ParameterSet& from, nn::ParameterSet* to, float tau) {
   }
 }
 
+// Clips and applies the gradients, unless the loss or a gradient is not finite (the weights
+// are then kept and the step counted as skipped); zeroes them either way.
+void ClippedStep(float loss, float max_norm, float lr, nn::ParameterSet* params, nn::Adam* adam,
+                 UpdateStats* s) {
+  if (std::isfinite(loss) && params->GradFinite()) {
+    params->ClipGradNorm(max_norm);
+    adam->Step(lr);
+  } else {
+    ++s->skipped_minibatches;
+  }
+  params->ZeroGrad();
+}
+
 // The floats of a 1 x B row or a vector, for the per-sample losses of sac.h.
 std::span<const float> Floats(const nn::Matrix& m) { return {m.data(), size_t(m.size())}; }
 std::span<const float> Floats(const nn::Vector& v) { return {v.data(), size_t(v.size())}; }
@@ -36,14 +49,16 @@ SacTrainer::SacTrainer(const TrainConfig& config, int obs_size, int act_size, ui
       act_size_(act_size),
       rng_(seed),
       policy_(obs_size, act_size, config.network(), &rng_, /*squashed=*/true),
-      q1_(obs_size + act_size, Hidden(config.network()), 1,
+      q1_(obs_size + act_size + config.network().lstm_size(), Hidden(config.network()), 1,
           ActivationOf(config.network().activation()), &rng_),
-      q2_(obs_size + act_size, Hidden(config.network()), 1,
+      q2_(obs_size + act_size + config.network().lstm_size(), Hidden(config.network()), 1,
           ActivationOf(config.network().activation()), &rng_),
       q1_target_(q1_),
       q2_target_(q2_),
       obs_stats_(obs_size),
-      capacity_(config.buffer_size()) {
+      unit_(config.network().lstm_size() > 0 ? config.network().sequence_length() : 1),
+      memory_(config.network().lstm_size()),
+      capacity_(std::max(1, config.buffer_size() / unit_)) {
   policy_.Register(&policy_params_);
   q1_.Register(&q_params_);
   q2_.Register(&q_params_);
@@ -57,12 +72,22 @@ SacTrainer::SacTrainer(const TrainConfig& config, int obs_size, int act_size, ui
   alpha_adam_ = std::make_unique<nn::Adam>(&alpha_params_);
   target_entropy_ =
       config.sac().target_entropy() != 0 ? config.sac().target_entropy() : -float(act_size);
-  obs_.resize(capacity_ * obs_size_);
-  next_obs_.resize(capacity_ * obs_size_);
-  actions_.resize(capacity_ * act_size_);
-  rewards_.resize(capacity_);
-  const int b = config.batch_size(), in = obs_size + act_size;
-  w_.idx.resize(b);
+  const int64_t rows = capacity_ * unit_;
+  obs_.resize(rows * obs_size_);
+  next_obs_.resize(rows * obs_size_);
+  actions_.resize(rows * act_size_);
+  rewards_.resize(rows);
+  // A batch of whole units: batch_size / sequence_length sequences when recurrent.
+  const int units = std::max(1, config.batch_size() / unit_), b = units * unit_;
+  const int in = obs_size + act_size + memory_;
+  w_.idx.resize(units);
+  if (policy_.recurrent()) {
+    keep_.resize(rows);
+    state_.resize(capacity_ * policy_.state_size());
+    w_.h0.resize(memory_, units);
+    w_.c0.resize(memory_, units);
+    w_.keep.resize(1, b);
+  }
   w_.obs.resize(obs_size, b);
   w_.next_obs.resize(obs_size, b);
   w_.xa.resize(in, b);
@@ -78,25 +103,37 @@ SacTrainer::SacTrainer(const TrainConfig& config, int obs_size, int act_size, ui
 }
 
 void SacTrainer::Add(const Fragment& f) {
-  const int n = f.agents;
+  const int n = f.agents, l = unit_;
   if (config_.normalize_observations())
     obs_stats_.Add(f.obs, static_cast<int>(static_cast<size_t>(f.steps) * n));
+  // Unit c * n + a of the fragment is agent a's steps [c * l, (c + 1) * l) (one step when
+  // feed-forward); the actor stored the state entering each (recurrent).
+  const int64_t units = static_cast<int64_t>(f.steps / l) * n;
+  const size_t state = policy_.state_size();
   size_t final_row = 0;
-  for (int t = 0; t < f.steps; ++t)
+  for (int t = 0; t < f.steps / l * l; ++t)
     for (int a = 0; a < n; ++a) {
       const size_t src = static_cast<size_t>(t) * n + a;
+      const int64_t fragment_unit = static_cast<int64_t>(t / l) * n + a;
+      const int64_t unit = (next_ + fragment_unit) % capacity_;
+      const size_t row = static_cast<size_t>(unit) * l + t % l;
       // Episodes end at the time limit: the next observation of a done step is the
       // episode's last one, and the target still bootstraps from it.
       const float* next =
           f.dones[src] ? &f.final_obs[(final_row++) * obs_size_] : &f.obs[(src + n) * obs_size_];
-      std::copy_n(&f.obs[src * obs_size_], obs_size_, &obs_[next_ * obs_size_]);
-      std::copy_n(next, obs_size_, &next_obs_[next_ * obs_size_]);
-      std::copy_n(&f.actions[src * act_size_], act_size_, &actions_[next_ * act_size_]);
-      rewards_[next_] = f.rewards[src];
-      next_ = (next_ + 1) % capacity_;
-      size_ = std::min(size_ + 1, capacity_);
+      std::copy_n(&f.obs[src * obs_size_], obs_size_, &obs_[row * obs_size_]);
+      std::copy_n(next, obs_size_, &next_obs_[row * obs_size_]);
+      std::copy_n(&f.actions[src * act_size_], act_size_, &actions_[row * act_size_]);
+      rewards_[row] = f.rewards[src];
+      if (policy_.recurrent()) {
+        keep_[row] = t % l > 0 && f.dones[src - n] ? 0.0f : 1.0f;
+        if (t % l == 0)
+          std::copy_n(&f.initial_state[fragment_unit * state], state, &state_[unit * state]);
+      }
     }
-  if (size_ >= std::max<int64_t>(config_.batch_size(), config_.sac().buffer_init_steps()))
+  next_ = (next_ + units) % capacity_;
+  size_ = std::min(size_ + units, capacity_);
+  if (size_ * l >= std::max<int64_t>(w_.obs.cols(), config_.sac().buffer_init_steps()))
     owed_ += static_cast<double>(f.steps) * n * config_.sac().updates_per_step() /
              config_.sac().steps_per_update();
 }
@@ -105,6 +142,7 @@ bool SacTrainer::Ready() const { return owed_ >= 1.0; }
 
 void SacTrainer::SampleBatch() {
   for (int& i : w_.idx) i = static_cast<int>(rng_.Below(size_));
+  const int units = static_cast<int>(w_.idx.size()), l = unit_, mem = memory_;
   const float* mean = mean_obs_.empty() ? nullptr : mean_obs_.data();
   const float* inv_std = inv_std_obs_.data();
   auto normalized = [n = obs_size_, mean, inv_std](const float* raw, float* __restrict x) {
@@ -114,12 +152,22 @@ void SacTrainer::SampleBatch() {
       for (int k = 0; k < n; ++k) x[k] = std::clamp((raw[k] - mean[k]) * inv_std[k], -10.0f, 10.0f);
     }
   };
-  for (size_t j = 0; j < w_.idx.size(); ++j) {
-    const size_t row = static_cast<size_t>(w_.idx[j]);
-    normalized(&obs_[row * obs_size_], w_.obs.col(j).data());
-    normalized(&next_obs_[row * obs_size_], w_.next_obs.col(j).data());
-    std::copy_n(&actions_[row * act_size_], act_size_, w_.xa.col(j).data() + obs_size_);
-    w_.rewards[j] = rewards_[row];
+  for (int j = 0; j < units; ++j) {
+    const size_t unit = static_cast<size_t>(w_.idx[j]);
+    if (policy_.recurrent()) {
+      const float* st = &state_[unit * 2 * mem];
+      w_.h0.col(j) = Eigen::Map<const nn::Vector>(st, mem);
+      w_.c0.col(j) = Eigen::Map<const nn::Vector>(st + mem, mem);
+    }
+    for (int tau = 0; tau < l; ++tau) {
+      const size_t row = unit * l + tau;
+      const int c = tau * units + j;
+      normalized(&obs_[row * obs_size_], w_.obs.col(c).data());
+      normalized(&next_obs_[row * obs_size_], w_.next_obs.col(c).data());
+      std::copy_n(&actions_[row * act_size_], act_size_, w_.xa.col(c).data() + obs_size_);
+      w_.rewards[c] = rewards_[row];
+      if (policy_.recurrent()) w_.keep(0, c) = keep_[row];
+    }
   }
   w_.xa.topRows(obs_size_) = w_.obs;
   w_.xn.topRows(obs_size_) = w_.next_obs;
@@ -136,37 +184,46 @@ void SacTrainer::FillNoise(nn::Matrix* eps) {
   for (Eigen::Index i = 0; i < eps->size(); ++i) eps->data()[i] = static_cast<float>(rng_.Normal());
 }
 
-void SacTrainer::GradientStep(float lr, UpdateStats* s) {
-  SampleBatch();
-  const float alpha = std::exp(log_alpha_.value(0, 0));
-  // Targets from the next observations, with a fresh action from the current policy.
-  policy_.mean_net().Infer(w_.next_obs, &w_.out);
+const nn::Matrix& SacTrainer::UnrollPolicy() {
+  const nn::Matrix& out = policy_.ForwardMean(w_.obs, unit_, &w_.h0, &w_.c0, &w_.keep);
+  // The state a step's observation enters with, and the one its next observation enters
+  // with (the step's output: a done step's next observation still belongs to its episode).
+  w_.xa.bottomRows(memory_) = policy_.memory();
+  w_.xn.bottomRows(memory_) = policy_.lstm_output();
+  return out;
+}
+
+void SacTrainer::Targets(float alpha) {
+  // A fresh action from the current policy at the next observations.
+  if (policy_.recurrent()) {
+    policy_.NextStepMean(w_.next_obs, &w_.out);
+  } else {
+    policy_.mean_net().Infer(w_.next_obs, &w_.out);
+  }
   SplitPolicyOutput(w_.out, &w_.mean, &w_.ls, nullptr);
   FillNoise(&w_.eps);
   nn::SquashedSample(w_.mean, w_.ls, w_.eps, &w_.action, &w_.logp);
-  w_.xn.bottomRows(act_size_) = w_.action;
+  w_.xn.middleRows(obs_size_, act_size_) = w_.action;
   q1_target_.Infer(w_.xn, &w_.q1);
   q2_target_.Infer(w_.xn, &w_.q2);
   SacTargets(w_.rewards, w_.dones, Floats(w_.q1), Floats(w_.q2), Floats(w_.logp), alpha,
              config_.sac().gamma(), w_.targets);
-  // Critics.
+}
+
+float SacTrainer::CriticLoss() {
   float qloss = 0;
   for (nn::Mlp* q : {&q1_, &q2_}) {
     qloss += QLoss(Floats(q->Forward(w_.xa)), w_.targets, Floats(&w_.dq));
     q->Backward(w_.dq);
   }
-  if (std::isfinite(qloss) && q_params_.GradFinite()) {
-    q_params_.ClipGradNorm(config_.max_grad_norm());
-    q_adam_->Step(lr);
-  } else {
-    ++s->skipped_minibatches;
-  }
-  q_params_.ZeroGrad();
-  // Policy, through the critics by the reparameterised action.
-  SplitPolicyOutput(policy_.mean_net().Forward(w_.obs), &w_.mean, &w_.ls, &w_.raw_ls);
-  FillNoise(&w_.eps);
+  return qloss;
+}
+
+float SacTrainer::PolicyLoss(const nn::Matrix& out, float alpha) {
+  // Through the critics by the reparameterised action.
+  SplitPolicyOutput(out, &w_.mean, &w_.ls, &w_.raw_ls);
   nn::SquashedSample(w_.mean, w_.ls, w_.eps, &w_.action, &w_.logp);
-  w_.xa.bottomRows(act_size_) = w_.action;
+  w_.xa.middleRows(obs_size_, act_size_) = w_.action;
   const nn::Matrix& q1p = q1_.Forward(w_.xa);
   const nn::Matrix& q2p = q2_.Forward(w_.xa);
   const float ploss = SacPolicyLoss(Floats(w_.logp), Floats(q1p), Floats(q2p), alpha,
@@ -174,21 +231,32 @@ void SacTrainer::GradientStep(float lr, UpdateStats* s) {
   q1_.Backward(w_.dq1, &w_.dx1);
   q2_.Backward(w_.dq2, &w_.dx2);
   q_params_.ZeroGrad();  // the critics only pass the gradient on to the action
-  w_.daction = w_.dx1.bottomRows(act_size_) + w_.dx2.bottomRows(act_size_);
+  w_.daction = w_.dx1.middleRows(obs_size_, act_size_) + w_.dx2.middleRows(obs_size_, act_size_);
   nn::SquashedSampleBackward(w_.mean, w_.ls, w_.eps, w_.daction, w_.dlogp, &w_.dmean, &w_.dls);
   // The clamp of log_std passes no gradient where it is active.
   for (Eigen::Index i = 0; i < w_.dls.size(); ++i)
     if (w_.raw_ls.data()[i] < -20.0f || w_.raw_ls.data()[i] > 2.0f) w_.dls.data()[i] = 0;
   w_.dpolicy.topRows(act_size_) = w_.dmean;
   w_.dpolicy.bottomRows(act_size_) = w_.dls;
-  policy_.mean_net().Backward(w_.dpolicy);
-  if (std::isfinite(ploss) && policy_params_.GradFinite()) {
-    policy_params_.ClipGradNorm(config_.max_grad_norm());
-    policy_adam_->Step(lr);
-  } else {
-    ++s->skipped_minibatches;
-  }
-  policy_params_.ZeroGrad();
+  return ploss;
+}
+
+void SacTrainer::GradientStep(float lr, UpdateStats* s) {
+  SampleBatch();
+  const float alpha = std::exp(log_alpha_.value(0, 0));
+  // Recurrent: one pass of the policy serves the critics' inputs, the targets' next step and
+  // the policy step (its parameters do not change before that step).
+  const nn::Matrix* out = policy_.recurrent() ? &UnrollPolicy() : nullptr;
+  Targets(alpha);
+  // Critics.
+  const float qloss = CriticLoss();
+  ClippedStep(qloss, config_.max_grad_norm(), lr, &q_params_, q_adam_.get(), s);
+  // Policy.
+  if (out == nullptr) out = &policy_.mean_net().Forward(w_.obs);
+  FillNoise(&w_.eps);
+  const float ploss = PolicyLoss(*out, alpha);
+  policy_.BackwardMean(w_.dpolicy);
+  ClippedStep(ploss, config_.max_grad_norm(), lr, &policy_params_, policy_adam_.get(), s);
   // Entropy coefficient.
   float dla = 0;
   AlphaLoss(log_alpha_.value(0, 0), Floats(w_.logp), target_entropy_, &dla);
@@ -218,7 +286,7 @@ UpdateStats SacTrainer::Update(double progress) {
   for (int i = 0; i < steps; ++i) GradientStep(lr, &s);
   if (steps > 0) {
     s.policy_loss /= steps, s.value_loss /= steps, s.entropy /= steps;
-    s.samples = static_cast<int64_t>(steps) * config_.batch_size();
+    s.samples = static_cast<int64_t>(steps) * w_.obs.cols();
   }
   s.approx_kl = alpha();  // reported in the KL column for SAC: the entropy coefficient
   ++version_;
@@ -264,14 +332,16 @@ void SacTrainer::SaveState(CheckpointState* st) const {
   st->clear_rng_state();
   for (int i = 0; i < 4; ++i) st->add_rng_state(rng_.state()[i]);
   if (config_.sac().save_replay_buffer()) {
-    // size, next, owed, then the four arrays.
+    // size, next, owed, then the arrays (recurrent: with the reset masks and states).
     std::string& b = *st->mutable_replay_buffer();
     b.clear();
-    auto put = [&b](const void* p, size_t n) { b.append(static_cast<const char*>(p), n); };
+    auto put = [&b](const void* p, size_t n) {
+      if (n > 0) b.append(static_cast<const char*>(p), n);
+    };
     put(&size_, sizeof(size_));
     put(&next_, sizeof(next_));
     put(&owed_, sizeof(owed_));
-    for (const std::vector<float>* v : {&obs_, &next_obs_, &actions_, &rewards_})
+    for (const std::vector<float>* v : {&obs_, &next_obs_, &actions_, &rewards_, &keep_, &state_})
       put(v->data(), v->size() * sizeof(float));
   }
 }
@@ -279,9 +349,10 @@ void SacTrainer::SaveState(CheckpointState* st) const {
 bool SacTrainer::LoadState(const CheckpointState& st) {
   int64_t adam_size =
       policy_adam_->state_size() + q_adam_->state_size() + alpha_adam_->state_size();
-  const size_t replay_bytes =
-      2 * sizeof(int64_t) + sizeof(double) +
-      (obs_.size() + next_obs_.size() + actions_.size() + rewards_.size()) * sizeof(float);
+  const size_t replay_bytes = 2 * sizeof(int64_t) + sizeof(double) +
+                              (obs_.size() + next_obs_.size() + actions_.size() + rewards_.size() +
+                               keep_.size() + state_.size()) *
+                                  sizeof(float);
   if (st.obs_size() != obs_size_ || st.act_size() != act_size_ ||
       st.weights_size() != static_cast<int>(Weights().size()) || st.optimizer_size() != adam_size ||
       st.obs_stats().mean_size() != obs_size_ || st.obs_stats().m2_size() != obs_size_ ||
@@ -308,13 +379,13 @@ bool SacTrainer::LoadState(const CheckpointState& st) {
   if (st.has_replay_buffer()) {
     const char* p = st.replay_buffer().data();
     auto get = [&p](void* dst, size_t n) {
-      std::memcpy(dst, p, n);
+      if (n > 0) std::memcpy(dst, p, n);
       p += n;
     };
     get(&size_, sizeof(size_));
     get(&next_, sizeof(next_));
     get(&owed_, sizeof(owed_));
-    for (std::vector<float>* v : {&obs_, &next_obs_, &actions_, &rewards_})
+    for (std::vector<float>* v : {&obs_, &next_obs_, &actions_, &rewards_, &keep_, &state_})
       get(v->data(), v->size() * sizeof(float));
   }
   return true;

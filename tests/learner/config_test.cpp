@@ -46,10 +46,16 @@ TEST(TrainConfig, ShippedConfigsLoadWithThePapersValues) {
   EXPECT_EQ(cppo.network().hidden_size(), 3);  // Table 8
   EXPECT_EQ(cppo.network().hidden(0), 128);
   EXPECT_GT(cppo.network().lstm_size(), 0);
-  // csac carries Table 8's network, but recurrent SAC is refused, by line and field.
-  const std::string csac = ErrorOf(dir + "csac.pbtxt");
-  EXPECT_NE(csac.find("csac.pbtxt:"), std::string::npos) << csac;
-  EXPECT_NE(csac.find("network.lstm_size"), std::string::npos) << csac;
+  const TrainConfig csac = LoadTrainConfig(dir + "csac.pbtxt");  // recurrent SAC
+  EXPECT_EQ(csac.algorithm(), SAC);
+  EXPECT_EQ(csac.network().hidden_size(), 2);  // Table 8
+  EXPECT_EQ(csac.network().hidden(0), 128);
+  EXPECT_EQ(csac.network().hidden(1), 128);
+  EXPECT_EQ(csac.network().lstm_size(), 128);
+  EXPECT_EQ(csac.network().sequence_length(), 16);
+  EXPECT_EQ(csac.batch_size(), 256);  // Table 6
+  EXPECT_FLOAT_EQ(csac.sac().tau(), 0.005f);
+  EXPECT_TRUE(csac.sac().save_replay_buffer());
   EXPECT_EQ(LoadTrainConfig(dir + "tppo.pbtxt").algorithm(), TPPO);
 }
 
@@ -70,6 +76,13 @@ TEST(TrainConfig, OutOfRangeFieldsNameLineAndField) {
       {"network { hidden: [64, 0] }\n", "network.hidden[1]", 1},
       {"network { }\n", "network.hidden", 1},
       {"network { hidden: [64] }\nbatch_size: 4096\nbuffer_size: 1024\n", "batch_size", 2},
+      // Recurrent SAC trains on whole sequences, from a replay buffer of them.
+      {"algorithm: SAC\nnetwork { hidden: [64] lstm_size: 8 sequence_length: 16 }\n"
+       "batch_size: 8\n",
+       "batch_size", 3},
+      {"algorithm: SAC\nnetwork { hidden: [64] lstm_size: 8 sequence_length: 16 }\n"
+       "batch_size: 64\nbuffer_size: 32\n",
+       "buffer_size", 4},
   };
   for (const Case& c : cases) {
     const std::string e = ErrorOf(Write("swarm_cfg_range.pbtxt", c.text));

@@ -73,6 +73,9 @@ constexpr double kMargin = 25.0;
 // The cue-recall task: agent-steps, and the bars (see TrainCue).
 constexpr int64_t kCueSteps = 400000;
 constexpr double kCueFeedForwardBar = 2.0, kCueLstmBar = 13.0;
+// The same task with SAC (see TrainCueSac).
+constexpr int64_t kCueSacSteps = 200000;
+constexpr double kCueSacFeedForwardBar = 2.5, kCueSacLstmBar = 11.0;
 
 // Trains with `config_file` and checks the last MCR against a random policy's.
 void ExpectBeatsRandom(const char* name, const std::string& config_file) {
@@ -153,6 +156,56 @@ TEST(Learning, LstmRemembersWhatFeedForwardCannot) {
       ff_mcr, rnn_mcr, static_cast<long long>(rnn.steps));
   EXPECT_LT(ff_mcr, kCueFeedForwardBar);
   EXPECT_GT(rnn_mcr, kCueLstmBar);
+}
+
+// Memory with SAC: recurrent SAC (configs/csac.pbtxt with 32 + LSTM 32) against
+// feed-forward SAC (configs/sac.pbtxt with 2 x 32) on the cue-recall task, through the real
+// actor threads and learner, synchronous (reproducible), one gradient step per world step.
+// The replay buffer holds 2-step sequences: seven in eight start after the cue and learn it
+// only through the state the actor stored. Measured: LSTM 13.71 of 16 (13.71-13.76 with the
+// learning rate at 0.0008 or 0.0012, batch 128, half the warm-up, or 24 agent-steps per
+// gradient step); the same with zero initial states in training 2.37 (2.4-6.1 over those
+// variations); feed-forward 0.99 (0.71-1.30). About 4 s each.
+LocalRunResult TrainCueSac(bool lstm) {
+  TrainConfig c = LoadTrainConfig(std::string(SWARM_SOURCE_DIR) + "/configs/" +
+                                  (lstm ? "csac.pbtxt" : "sac.pbtxt"));
+  c.mutable_network()->clear_hidden();
+  c.mutable_network()->add_hidden(32);
+  if (lstm) {
+    c.mutable_network()->set_lstm_size(32);
+    c.mutable_network()->set_sequence_length(2);
+  } else {
+    c.mutable_network()->add_hidden(32);
+  }
+  c.set_time_horizon(64);
+  c.set_buffer_size(20000);  // replay capacity
+  c.set_batch_size(256);
+  c.set_learning_rate(0.001f);
+  c.set_schedule(CONSTANT);
+  c.set_synchronous(true);
+  c.mutable_sac()->set_steps_per_update(32);  // 2 actors x 16 worlds: one step per world step
+  c.mutable_sac()->set_updates_per_step(1);
+  c.mutable_sac()->set_buffer_init_steps(2048);
+  c.mutable_sac()->set_save_replay_buffer(false);
+  LocalRunOptions o;
+  o.actors = 2;
+  o.steps = kCueSacSteps;
+  o.quiet = true;
+  o.make_env = [](uint64_t seed) { return std::make_unique<testing::CueEnv>(16, 16, seed); };
+  return TrainLocal(c, Small(), o);
+}
+
+TEST(Learning, RecurrentSacRemembersWhatFeedForwardSacCannot) {
+  const LocalRunResult ff = TrainCueSac(false), rnn = TrainCueSac(true);
+  ASSERT_TRUE(ff.ok) << ff.error;
+  ASSERT_TRUE(rnn.ok) << rnn.error;
+  const double ff_mcr = LastMcr(ff, 5), rnn_mcr = LastMcr(rnn, 5);
+  std::printf(
+      "cue recall with SAC, 16-step episodes (best 16): feed-forward %.2f, LSTM %.2f after "
+      "%lld steps\n",
+      ff_mcr, rnn_mcr, static_cast<long long>(rnn.steps));
+  EXPECT_LT(ff_mcr, kCueSacFeedForwardBar);
+  EXPECT_GT(rnn_mcr, kCueSacLstmBar);
 }
 
 }  // namespace
