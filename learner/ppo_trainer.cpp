@@ -192,16 +192,22 @@ UpdateStats PpoTrainer::Update(double progress) {
   if (config_.ppo().normalize_advantages()) NormalizeAdvantages(std::span<float>(adv_.data(), n));
   const bool tppo = config_.algorithm() == TPPO;
   if (tppo) old_policy_.Load(*Snapshot());
-  const float lr = nn::ScheduledRate(
-      config_.schedule() == LINEAR ? nn::Schedule::kLinear : nn::Schedule::kConstant,
-      config_.learning_rate(), static_cast<int64_t>(progress * 1e9), 1000000000);
+  // As in ML-Agents, whose names Table 5 uses: a linear schedule also takes beta down to
+  // 1e-5 and epsilon down to 0.1 over the run (docs/paper-mapping.md).
+  const auto scheduled = [&](float base, float floor) {
+    return nn::ScheduledRate(
+        config_.schedule() == LINEAR ? nn::Schedule::kLinear : nn::Schedule::kConstant, base,
+        static_cast<int64_t>(progress * 1e9), 1000000000, floor);
+  };
+  const float lr = scheduled(config_.learning_rate(), 0),
+              beta = scheduled(config_.ppo().entropy_coef(), 1e-5f),
+              clip = scheduled(config_.ppo().clip(), 0.1f);
   s.learning_rate = lr;
   // Minibatches of whole units (sequences when recurrent, single samples otherwise).
   const int64_t units = n / unit_;
   const int mb_units =
       static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(config_.batch_size(), n) / unit_));
   const int batch = mb_units * unit_;
-  const float beta = config_.ppo().entropy_coef();
   order_.resize(units);
   std::iota(order_.begin(), order_.end(), 0);
   int minibatches = 0;
@@ -224,7 +230,7 @@ UpdateStats PpoTrainer::Update(double progress) {
             logp_new, mb_logp_old_, mb_adv_, std::span<const float>(kl_.data(), batch),
             config_.ppo().kl_threshold(), config_.ppo().rollback_alpha(), dlogp_, dkl_);
       } else {
-        terms = PpoPolicyLoss(logp_new, mb_logp_old_, mb_adv_, config_.ppo().clip(), dlogp_);
+        terms = PpoPolicyLoss(logp_new, mb_logp_old_, mb_adv_, clip, dlogp_);
       }
       dlogp_vec_ = Eigen::Map<const nn::Vector>(dlogp_.data(), batch);
       dls_ = nn::Vector::Zero(act_size_);
@@ -246,8 +252,8 @@ UpdateStats PpoTrainer::Update(double progress) {
       }
       const nn::Matrix& v = critic_.Forward(rnn ? z_ : x_);
       for (int j = 0; j < batch; ++j) mb_v_[j] = v(0, j);
-      const float vloss = ValueLoss(mb_v_, mb_val_, mb_ret_, config_.ppo().clip_value(),
-                                    config_.ppo().clip(), dvalue_);
+      const float vloss =
+          ValueLoss(mb_v_, mb_val_, mb_ret_, config_.ppo().clip_value(), clip, dvalue_);
       dv_.resize(1, batch);
       for (int j = 0; j < batch; ++j) dv_(0, j) = config_.ppo().value_coef() * dvalue_[j];
       critic_.Backward(dv_);

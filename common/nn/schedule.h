@@ -1,4 +1,4 @@
-// Learning-rate schedules.
+// Schedules of the learning rate and of other coefficients that decay with it.
 #pragma once
 
 #include <cstdint>
@@ -7,8 +7,9 @@ namespace swarm::nn {
 
 enum class Schedule { kConstant, kLinear };
 
-// kConstant: base. kLinear: base * max(0, 1 - step / total), decaying to 0 at step total
-// (base when total <= 0).
-float ScheduledRate(Schedule schedule, float base, int64_t step, int64_t total);
+// kConstant: base. kLinear: from base at step 0 to `floor` at step `total` and after
+// (floor + (base - floor) * max(0, 1 - step / total); base when total <= 0). A floor above
+// base is base: a schedule never raises a value.
+float ScheduledRate(Schedule schedule, float base, int64_t step, int64_t total, float floor = 0);
 
 }  // namespace swarm::nn

@@ -19,5 +19,14 @@ TEST(ScheduledRate, LinearDecaysToZeroAndStaysThere) {
   EXPECT_FLOAT_EQ(ScheduledRate(Schedule::kLinear, 2.0f, 7, 0), 2.0f);  // no horizon
 }
 
+TEST(ScheduledRate, LinearDecaysToItsFloorAndNeverRaises) {
+  EXPECT_FLOAT_EQ(ScheduledRate(Schedule::kLinear, 0.3f, 0, 100, 0.1f), 0.3f);
+  EXPECT_FLOAT_EQ(ScheduledRate(Schedule::kLinear, 0.3f, 50, 100, 0.1f), 0.2f);
+  EXPECT_FLOAT_EQ(ScheduledRate(Schedule::kLinear, 0.3f, 100, 100, 0.1f), 0.1f);
+  EXPECT_FLOAT_EQ(ScheduledRate(Schedule::kLinear, 0.3f, 900, 100, 0.1f), 0.1f);
+  EXPECT_FLOAT_EQ(ScheduledRate(Schedule::kLinear, 0.05f, 50, 100, 0.1f), 0.05f);
+  EXPECT_EQ(ScheduledRate(Schedule::kConstant, 0.3f, 100, 100, 0.1f), 0.3f);
+}
+
 }  // namespace
 }  // namespace swarm::nn
