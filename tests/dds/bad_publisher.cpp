@@ -3,6 +3,7 @@
 // NaN values, wrong sizes, a foreign run id, a stale policy version, oversized sequences, and
 // out-of-range actions. Then one good-looking duplicate sequence number. It prints what it
 // sent.
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -27,13 +28,31 @@ void Alias(Seq* s, std::vector<T>* v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 4) {
-    std::fprintf(stderr, "usage: bad_publisher RUN OBS_SIZE STEPS\n");
+  if (argc != 3) {
+    std::fprintf(stderr, "usage: bad_publisher RUN STEPS\n");
     return 2;
   }
   const std::string run = argv[1];
-  const uint32_t obs = static_cast<uint32_t>(std::atoi(argv[2]));
-  const uint32_t steps = static_cast<uint32_t>(std::atoi(argv[3])), agents = 2, act = 3;
+  const uint32_t steps = static_cast<uint32_t>(std::atoi(argv[2])), agents = 2, act = 3;
+  // The run's observation size, from its RunSpec, so that only the intended field is wrong.
+  swarm::RunSpec spec;
+  {
+    std::atomic<bool> stop{false};
+    swarm::DdsActorTransport reader(run, 0x1000);
+    std::thread timeout([&] {  // 10 s at most
+      for (int i = 0; i < 200 && !stop; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      stop = true;
+    });
+    const bool got = reader.WaitRunSpec(&spec, stop);
+    stop = true;
+    timeout.join();
+    if (!got) {
+      std::fprintf(stderr, "bad_publisher: no RunSpec for run %s\n", run.c_str());
+      return 1;
+    }
+  }
+  const uint32_t obs = static_cast<uint32_t>(spec.obs_size);
   swarm::dds::Participant p;
   const swarm::dds::Endpoint w =
       swarm::dds::MakeWriter(p, &swarm_wire_Trajectory_desc, "swarm_Trajectory",

@@ -139,7 +139,7 @@ bad_input)
   wait_for 60 at_least "$work/run" updates 3 || fail "no updates"
   declare -A before
   for why in non-finite sizes run-id policy-lag range; do before[$why]=$(num "$work/run" "$why"); done
-  "$build/tests/dds/bad_publisher" "$run" 121 16 > "$work/bad.log" 2>&1 || fail "bad_publisher failed"
+  "$build/tests/dds/bad_publisher" "$run" 16 > "$work/bad.log" 2>&1 || fail "bad_publisher failed"
   u=$(num "$work/run" updates)
   wait_for 20 at_least "$work/run" updates $((u + 3)) || fail "training stopped"
   # One sample of each kind, two of wrong sizes (short obs, 64 x the steps).
