@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
       const swarm::Fragment f = FragmentOf(std::strtoull(argv[3], nullptr, 10));
       const auto end = Clock::now() + std::chrono::seconds(std::atoi(argv[4]));
       long long sent = 0;
-      while (Clock::now() < end && t.Publish(f)) ++sent;
+      while (Clock::now() < end && t.Write(f)) ++sent;  // as an actor's Publish(move(f))
       std::printf("sent %lld\n", sent);
       return 0;
     }

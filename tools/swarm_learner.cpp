@@ -10,15 +10,18 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <random>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "common/allocator.h"
 #include "common/cli.h"
 #include "common/dds/transport.h"
 #include "learner/config.h"
@@ -113,6 +116,7 @@ Options Parse(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   const Options opt = Parse(argc, argv);
+  swarm::KeepLargeBlocks();  // fragments cross threads in both modes
   swarm::TrainConfig config;
   swarm::Scenario scenario;
   try {
@@ -151,7 +155,8 @@ int main(int argc, char** argv) {
       spec.act_size = 3;
       spec.scenario = scenario;
       spec.config = config;
-      swarm::DdsLearnerTransport transport(spec, opt.domain);
+      auto owned = std::make_unique<swarm::DdsLearnerTransport>(spec, opt.domain);
+      swarm::DdsLearnerTransport& transport = *owned;
       if (!opt.quiet)
         std::fprintf(
             stderr, "swarm_learner: run %s on DDS domain %d, partition %s (%s)\n", opt.run.c_str(),
@@ -165,6 +170,22 @@ int main(int argc, char** argv) {
       link.heartbeats = true;
       link.heartbeat_timeout_s = swarm::DdsLearnerTransport::kActorTimeout.count();
       r = swarm::RunLearner(config, scenario, run, link);
+      // Everything is written. Cyclone can block deleting a reader that a receive thread is
+      // still filling (DdsLearnerTransport's destructor works round the usual case), so the
+      // DDS shutdown gets 5 s and is then abandoned: the actors see the learner's lease end.
+      std::atomic<bool> closed{false};
+      std::thread closer([&] {
+        owned.reset();
+        closed = true;
+      });
+      for (int i = 0; i < 100 && !closed; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (!closed) {
+        std::fprintf(stderr, "swarm_learner: the DDS shutdown did not finish in 5 s; exiting\n");
+        std::fflush(nullptr);
+        std::_Exit(r.ok ? 0 : 1);
+      }
+      closer.join();
     } catch (const swarm::dds::DdsError& e) {
       std::fprintf(stderr, "swarm_learner: DDS: %s\n", e.what());
       return 1;

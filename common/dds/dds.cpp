@@ -5,6 +5,8 @@
 #include <map>
 #include <mutex>
 
+#include "common/allocator.h"
+
 namespace swarm::dds {
 
 dds_return_t Check(dds_return_t rc, const std::string& what) {
@@ -50,6 +52,7 @@ const char* LoopbackConfig() {
 }
 
 Participant::Participant(dds_domainid_t domain) {
+  KeepLargeBlocks();  // samples of 100s of kB cross threads here
   const char* uri = std::getenv("CYCLONEDDS_URI");
   if (uri == nullptr || *uri == '\0') {
     loopback_ = true;

@@ -139,6 +139,16 @@ std::vector<Fragment> SplitFragment(const Fragment& f, size_t max_bytes, size_t 
   return out;
 }
 
+int DdsLearnerTransport::ReaderDepth(const RunSpec& spec) {
+  // An agent-step is its observation, action, log-probability, reward and done flag.
+  const size_t step_bytes = sizeof(float) * (spec.obs_size + spec.act_size + 2) + 1,
+               buffer_bytes = step_bytes * std::max<int64_t>(1, spec.config.buffer_size());
+  // A buffer arrives in fragments cut into parts of whole agents: one part more per fragment
+  // at most for the cuts.
+  const size_t parts = buffer_bytes / kMaxSampleBytes + 2;
+  return static_cast<int>(std::clamp<size_t>(2 * parts, 4, 256));
+}
+
 DdsLearnerTransport::DdsLearnerTransport(const RunSpec& spec, dds_domainid_t domain)
     : spec_(spec),
       participant_(domain),
@@ -149,7 +159,7 @@ DdsLearnerTransport::DdsLearnerTransport(const RunSpec& spec, dds_domainid_t dom
                                       dds::TopicQos::kLatest)),
       trajectory_reader_(dds::MakeReader(participant_, &swarm_wire_Trajectory_desc,
                                          "swarm_Trajectory", PartitionOf(spec.run_id),
-                                         dds::TopicQos::kStream, kReaderDepth)),
+                                         dds::TopicQos::kStream, ReaderDepth(spec))),
       status_reader_(dds::MakeReader(participant_, &swarm_wire_ActorStatus_desc,
                                      "swarm_ActorStatus", PartitionOf(spec.run_id),
                                      dds::TopicQos::kHeartbeat)),
@@ -172,18 +182,18 @@ DdsLearnerTransport::DdsLearnerTransport(const RunSpec& spec, dds_domainid_t dom
 DdsLearnerTransport::~DdsLearnerTransport() {
   Close();
   // While the trajectory reader is full, Cyclone's receive thread waits for room, and
-  // deleting the reader would wait for that thread. So first move the subscriber out of
-  // the run's partition (no writer matches it any more), then empty the reader, then
-  // delete it.
-  try {
-    dds::Qos q;
-    dds_qset_partition1(q.get(), (PartitionOf(spec_.run_id) + ".closed").c_str());
-    dds::Check(dds_set_qos(trajectory_reader_.group.get(), q.get()), "dds_set_qos partition");
-  } catch (const dds::DdsError&) {
-    // Nothing more to do: the deletion below then relies on the reader having room.
-  }
+  // deleting the reader waits for that thread: a hang if the actors keep writing. (Moving the
+  // subscriber to another partition would unmatch them, but Cyclone 0.10 does not support
+  // changing a partition.) So first delete the RunSpec writer: an actor writes only while it
+  // sees one (DdsActorTransport::LearnerPresent). Then take what is still in flight (written
+  // parts are retransmitted until acknowledged) until nothing has come for 300 ms, 3 s at
+  // most, and only then delete the reader. With 8 busy actors the deletion can still hang;
+  // swarm_learner gives it 5 s and then exits without it.
+  spec_writer_.entity.Reset();
+  weights_writer_.entity.Reset();
   const dds_entity_t reader = trajectory_reader_.entity.get();
-  for (int quiet = 0; quiet < 20;) {
+  const auto give_up = Clock::now() + std::chrono::seconds(3);
+  for (int quiet = 0; quiet < 60 && Clock::now() < give_up;) {
     void* buf[16] = {nullptr};
     dds_sample_info_t info[16];
     const dds_return_t n = dds_take(reader, buf, info, 16, 16);
@@ -362,15 +372,18 @@ std::shared_ptr<const PolicySnapshot> DdsActorTransport::WaitPolicy(int64_t vers
 }
 
 bool DdsActorTransport::LearnerPresent() {
-  return dds::MatchedReaders(trajectory_writer_.entity.get()) > 0;
+  // A learner that is shutting down deletes its RunSpec writer first (see its destructor).
+  return dds::MatchedReaders(trajectory_writer_.entity.get()) > 0 &&
+         dds::MatchedWriters(spec_reader_.entity.get()) > 0;
 }
 
-bool DdsActorTransport::Publish(Fragment fragment) {
+bool DdsActorTransport::Write(const Fragment& fragment) {
   // A fragment that fits one sample goes as it is (no copy); a bigger one in parts.
   std::vector<Fragment> parts;
   if (fragment.agents > 1 && WireBytes(fragment) > kMaxSampleBytes)
     parts = SplitFragment(fragment, kMaxSampleBytes, state_floats_);
-  for (Fragment& part : parts.empty() ? std::span<Fragment>(&fragment, 1) : std::span(parts)) {
+  for (const Fragment& part :
+       parts.empty() ? std::span<const Fragment>(&fragment, 1) : std::span<const Fragment>(parts)) {
     // No learner: wait for one rather than write into nothing.
     while (!closed_ && !LearnerPresent())
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -399,6 +412,8 @@ bool DdsActorTransport::Publish(Fragment fragment) {
       const dds_return_t rc = dds_write(trajectory_writer_.entity.get(), &w);
       if (rc == DDS_RETCODE_OK) break;
       if (rc != DDS_RETCODE_TIMEOUT) dds::Check(rc, "dds_write Trajectory");
+      while (!closed_ && !LearnerPresent())  // it left: wait for one before writing again
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
       if (closed_) return false;
     }
   }

@@ -62,7 +62,11 @@ class DdsLearnerTransport : public Transport {
   bool loopback_default() const { return participant_.loopback_default(); }
 
   static constexpr std::chrono::seconds kActorTimeout{3};
-  static constexpr int kReaderDepth = 32;  // trajectory samples queued at the learner
+  // Trajectory samples the learner queues for `spec`: two buffers' worth of parts. More
+  // only ages: a part that waits longer than max_policy_lag updates is dropped at intake,
+  // while a full queue makes the actors wait (backpressure) and leaves the cores to the
+  // learner.
+  static int ReaderDepth(const RunSpec& spec);
 
  private:
   RunSpec spec_;
@@ -85,7 +89,9 @@ class DdsActorTransport : public Transport {
   bool WaitRunSpec(RunSpec* spec, const std::atomic<bool>& stop);
   // Publishes the fragment in parts; waits while no learner is there (and retries while the
   // learner's queue is full). False once closed.
-  bool Publish(Fragment fragment) override;
+  bool Publish(Fragment fragment) override { return Write(fragment); }
+  // The same without taking the fragment (nothing is copied when it fits one sample).
+  bool Write(const Fragment& fragment);
   std::shared_ptr<const PolicySnapshot> LatestPolicy() override;
   // Waits for a policy of at least `version`, or any new policy from a restarted learner
   // (its versions may start lower); null once closed.
