@@ -6,6 +6,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <random>
 #include <string>
 #include <thread>
@@ -26,6 +27,9 @@ Waits for the learner if it is not there yet, and again if it goes away.
   --domain D      DDS domain id (default 0)
   --envs E        worlds in this process (default: the run config's envs_per_actor)
   --seed S        seed of the worlds and the action noise (default: random)
+  --status FILE   write {"steps", "fragments", "policy_version", "learner_present", ...} as
+                  JSON to FILE every second (atomically: a temp file, then rename), for
+                  health checks
   --quiet         no progress lines
   --help          this text
 
@@ -36,10 +40,31 @@ set CYCLONEDDS_URI to a Cyclone XML configuration to reach a learner on another 
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
 
+// Writes the actor's counters to `path` through a temp file and a rename, so that a reader
+// never sees half a file. False when it could not.
+bool WriteStatus(const std::string& path, uint64_t incarnation, const swarm::ActorInfo& a,
+                 bool learner_present, double elapsed_s) {
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  if (f == nullptr) return false;
+  std::fprintf(
+      f,
+      "{\"incarnation\": \"%016llx\", \"steps\": %llu, \"steps_per_second\": %.1f, "
+      "\"fragments\": %llu, \"policy_version\": %lld, \"learner_present\": %s, "
+      "\"elapsed_s\": %.1f}\n",
+      static_cast<unsigned long long>(incarnation), static_cast<unsigned long long>(a.steps),
+      a.steps_per_second, static_cast<unsigned long long>(a.fragments),
+      static_cast<long long>(a.policy_version), learner_present ? "true" : "false", elapsed_s);
+  const bool ok = std::fclose(f) == 0;
+  std::error_code ec;
+  if (ok) std::filesystem::rename(tmp, path, ec);
+  return ok && !ec;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string run = "default";
+  std::string run = "default", status_path;
   int domain = 0, envs = 0;
   bool quiet = false, has_seed = false;
   uint64_t seed = 0;
@@ -57,6 +82,8 @@ int main(int argc, char** argv) {
     } else if (arg == "--seed") {
       seed = args.Number();
       has_seed = true;
+    } else if (arg == "--status") {
+      status_path = args.Value();
     } else if (arg == "--quiet") {
       quiet = true;
     } else {
@@ -117,7 +144,14 @@ int main(int argc, char** argv) {
         } catch (const swarm::dds::DdsError& e) {
           std::fprintf(stderr, "swarm_actor: heartbeat: %s\n", e.what());
         }
-        if (!quiet && ++tick % 10 == 0)
+        const bool present = transport.LearnerPresent();
+        ++tick;
+        if (!status_path.empty() &&
+            !WriteStatus(status_path, incarnation, a, present,
+                         std::chrono::duration<double>(now - started).count()) &&
+            tick % 60 == 1)  // once a minute, not every second
+          std::fprintf(stderr, "swarm_actor: cannot write %s\n", status_path.c_str());
+        if (!quiet && tick % 10 == 0)
           std::fprintf(stderr,
                        "swarm_actor %016llx: %llu agent-steps, %.0f/s, %llu fragments, policy "
                        "v%lld%s\n",
@@ -125,7 +159,7 @@ int main(int argc, char** argv) {
                        static_cast<unsigned long long>(a.steps), a.steps_per_second,
                        static_cast<unsigned long long>(a.fragments),
                        static_cast<long long>(a.policy_version),
-                       transport.LearnerPresent() ? "" : "  (waiting for the learner)");
+                       present ? "" : "  (waiting for the learner)");
       }
     });
     std::thread stopper([&] {
