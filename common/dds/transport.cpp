@@ -184,13 +184,10 @@ DdsLearnerTransport::~DdsLearnerTransport() {
   // While the trajectory reader is full, Cyclone's receive thread waits for room, and
   // deleting the reader waits for that thread: a hang if the actors keep writing. (Moving the
   // subscriber to another partition would unmatch them, but Cyclone 0.10 does not support
-  // changing a partition.) So first delete the RunSpec writer: an actor writes only while it
-  // sees one (DdsActorTransport::LearnerPresent). Then take what is still in flight (written
-  // parts are retransmitted until acknowledged) until nothing has come for 300 ms, 3 s at
-  // most, and only then delete the reader. With 8 busy actors the deletion can still hang;
-  // swarm_learner gives it 5 s and then exits without it.
-  spec_writer_.entity.Reset();
-  weights_writer_.entity.Reset();
+  // changing a partition; deleting the RunSpec writer first, so that actors stop writing,
+  // made the hang certain instead of rare.) So take what arrives until nothing has come for
+  // 300 ms, 3 s at most, then delete the reader. With 8 busy actors the deletion can still
+  // hang; swarm_learner gives it 5 s and then exits without it.
   const dds_entity_t reader = trajectory_reader_.entity.get();
   const auto give_up = Clock::now() + std::chrono::seconds(3);
   for (int quiet = 0; quiet < 60 && Clock::now() < give_up;) {
@@ -372,9 +369,7 @@ std::shared_ptr<const PolicySnapshot> DdsActorTransport::WaitPolicy(int64_t vers
 }
 
 bool DdsActorTransport::LearnerPresent() {
-  // A learner that is shutting down deletes its RunSpec writer first (see its destructor).
-  return dds::MatchedReaders(trajectory_writer_.entity.get()) > 0 &&
-         dds::MatchedWriters(spec_reader_.entity.get()) > 0;
+  return dds::MatchedReaders(trajectory_writer_.entity.get()) > 0;
 }
 
 bool DdsActorTransport::Write(const Fragment& fragment) {
