@@ -372,6 +372,11 @@ bool DdsActorTransport::LearnerPresent() {
   return dds::MatchedReaders(trajectory_writer_.entity.get()) > 0;
 }
 
+bool DdsActorTransport::WaitForLearner() {
+  while (!closed_ && !LearnerPresent()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  return !closed_;
+}
+
 bool DdsActorTransport::Write(const Fragment& fragment) {
   // A fragment that fits one sample goes as it is (no copy); a bigger one in parts.
   std::vector<Fragment> parts;
@@ -379,10 +384,7 @@ bool DdsActorTransport::Write(const Fragment& fragment) {
     parts = SplitFragment(fragment, kMaxSampleBytes, state_floats_);
   for (const Fragment& part :
        parts.empty() ? std::span<const Fragment>(&fragment, 1) : std::span<const Fragment>(parts)) {
-    // No learner: wait for one rather than write into nothing.
-    while (!closed_ && !LearnerPresent())
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (closed_) return false;
+    if (!WaitForLearner()) return false;  // rather than write into nothing
     swarm_wire_Trajectory w{};
     w.actor = incarnation_;
     w.run_id = const_cast<char*>(run_id_.c_str());
@@ -407,9 +409,7 @@ bool DdsActorTransport::Write(const Fragment& fragment) {
       const dds_return_t rc = dds_write(trajectory_writer_.entity.get(), &w);
       if (rc == DDS_RETCODE_OK) break;
       if (rc != DDS_RETCODE_TIMEOUT) dds::Check(rc, "dds_write Trajectory");
-      while (!closed_ && !LearnerPresent())  // it left: wait for one before writing again
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      if (closed_) return false;
+      if (!WaitForLearner()) return false;  // it may have left: wait for one again
     }
   }
   return true;

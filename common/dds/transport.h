@@ -105,6 +105,8 @@ class DdsActorTransport : public Transport {
   static constexpr int kWriterDepth = 8;  // unacknowledged trajectory samples per actor
 
  private:
+  // Waits while no learner is there; false once closed.
+  bool WaitForLearner();
   // Takes any new weights sample; true when one was taken.
   bool PollWeights();
 
