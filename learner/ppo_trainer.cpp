@@ -131,6 +131,13 @@ void PpoTrainer::Add(const Fragment& f) {
         if (f.dones[i]) final_value[i] = vf(0, k++);
     }
   }
+  // The critic's outputs are normalised returns: back to the returns' units for GAE.
+  if (config_.ppo().normalize_values()) {
+    const float m = static_cast<float>(value_stats_.mean()[0]),
+                sd = static_cast<float>(std::sqrt(std::max(value_stats_.Variance(0), 1e-8)));
+    for (auto* v : {&step_value, &bootstrap, &final_value})
+      for (float& x : *v) x = m + sd * x;
+  }
   obs_.resize((base + samples) * obs_size_);
   actions_.resize((base + samples) * act_size_);
   for (auto* v : {&logp_, &adv_, &returns_, &values_}) v->resize(base + samples);
@@ -190,6 +197,17 @@ UpdateStats PpoTrainer::Update(double progress) {
     s.explained_variance = vr > 1e-12 ? static_cast<float>(1.0 - ve / vr) : 0.0f;
   }
   if (config_.ppo().normalize_advantages()) NormalizeAdvantages(std::span<float>(adv_.data(), n));
+  // Value normalisation: the statistics take in this buffer's returns, then the critic's
+  // targets (and the old values, for clip_value) are the returns so scaled.
+  double value_var = 1;
+  if (config_.ppo().normalize_values()) {
+    value_stats_.Add(returns_, static_cast<int>(n));
+    value_var = std::max(value_stats_.Variance(0), 1e-8);
+    const float m = static_cast<float>(value_stats_.mean()[0]),
+                inv = static_cast<float>(1.0 / std::sqrt(value_var));
+    for (auto* v : {&returns_, &values_})
+      for (float& x : *v) x = (x - m) * inv;
+  }
   const bool tppo = config_.algorithm() == TPPO;
   if (tppo) old_policy_.Load(*Snapshot());
   // As in ML-Agents, whose names Table 5 uses: a linear schedule also takes beta down to
@@ -268,7 +286,7 @@ UpdateStats PpoTrainer::Update(double progress) {
       }
       params_.ZeroGrad();
       s.policy_loss += terms.policy_loss;
-      s.value_loss += vloss;
+      s.value_loss += vloss * value_var;  // in the returns' units
       s.entropy += entropy;
       s.approx_kl += terms.approx_kl;
       s.clip_fraction += terms.clip_fraction;
@@ -348,6 +366,7 @@ void PpoTrainer::SaveState(CheckpointState* st) const {
   adam_->FlattenState(o);
   *st->mutable_optimizer() = {o.begin(), o.end()};
   obs_stats_.Save(st->mutable_obs_stats());
+  if (config_.ppo().normalize_values()) value_stats_.Save(st->mutable_value_stats());
   st->set_policy_version(version_);
   st->set_updates(updates_);
   st->clear_rng_state();
@@ -358,11 +377,13 @@ bool PpoTrainer::LoadState(const CheckpointState& st) {
   if (st.obs_size() != obs_size_ || st.act_size() != act_size_ ||
       st.weights_size() != params_.size() || st.optimizer_size() != adam_->state_size() ||
       st.obs_stats().mean_size() != obs_size_ || st.obs_stats().m2_size() != obs_size_ ||
-      st.rng_state_size() != 4)
+      st.rng_state_size() != 4 ||
+      (config_.ppo().normalize_values() && !RunningStats(1).Load(st.value_stats())))
     return false;
   params_.Unflatten({st.weights().data(), static_cast<size_t>(st.weights_size())});
   adam_->UnflattenState({st.optimizer().data(), static_cast<size_t>(st.optimizer_size())});
   obs_stats_.Load(st.obs_stats());
+  if (config_.ppo().normalize_values()) value_stats_.Load(st.value_stats());
   version_ = st.policy_version();
   updates_ = st.updates();
   uint64_t r[4];

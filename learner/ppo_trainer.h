@@ -69,6 +69,7 @@ class PpoTrainer : public Trainer {
   nn::ParameterSet params_;
   std::unique_ptr<nn::Adam> adam_;
   RunningStats obs_stats_;
+  RunningStats value_stats_{1};  // returns, with normalize_values
   int64_t version_ = 0, updates_ = 0;
 
   // Steps per training unit: sequence_length when recurrent, else 1.

@@ -139,5 +139,30 @@ TEST(PpoTrainer, UpdateMovesPolicyTowardsPositiveAdvantage) {
   for (float w : t.Weights()) ASSERT_TRUE(std::isfinite(w));
 }
 
+TEST(PpoTrainer, NormalizedValuesFitLargeReturnsInAFewUpdates) {
+  // Returns in the thousands, as a long episode's: with normalize_values the critic learns
+  // them in units of their running mean and deviation and has the level at once; without
+  // it, the critic's output moves by about the learning rate per step and is still far off
+  // after 24 updates (on exp1a: explained variance 0.8 against 0.02 after 2M steps).
+  const TrainConfig config = SmallConfig(PPO);
+  std::vector<Fragment> fragments = Record(config, 24);
+  for (Fragment& f : fragments)
+    for (float& r : f.rewards) r = 20 + 10 * r;
+  auto last_value_loss = [&](bool normalize) {
+    TrainConfig c = config;
+    c.mutable_ppo()->set_normalize_values(normalize);
+    PpoTrainer t(c, ObservationSize(Small()), 3, 1);
+    UpdateStats s;
+    for (const Fragment& f : fragments) {
+      t.Add(f);
+      s = t.Update(0);
+    }
+    EXPECT_EQ(s.skipped_minibatches, 0);
+    return s.value_loss;  // in the returns' units either way
+  };
+  const float normalized = last_value_loss(true), plain = last_value_loss(false);
+  EXPECT_LT(normalized, 0.5f * plain) << "normalised " << normalized << ", plain " << plain;
+}
+
 }  // namespace
 }  // namespace swarm
