@@ -21,19 +21,21 @@ Actor::Actor(std::unique_ptr<VectorEnv> env, const TrainConfig& config, uint64_t
       policy_(env_->obs_size(), env_->act_size(), config.network(), &rng_,
               config.algorithm() == SAC) {}
 
-int FragmentSteps(const TrainConfig& config, int agents) {
-  const int steps =
-      std::clamp(config.buffer_size() / std::max(1, agents), 1, config.time_horizon());
-  if (config.network().lstm_size() == 0) return steps;
-  const int l = config.network().sequence_length();
-  return std::max(l, steps / l * l);
+int FragmentSteps(const TrainConfig& config, int agents, int64_t samples) {
+  if (samples <= 0) samples = config.buffer_size();
+  const int64_t n = std::max(1, agents), horizon = std::max(1, config.time_horizon());
+  int64_t steps = std::clamp<int64_t>((samples + n - 1) / n, 1, horizon);
+  if (config.network().lstm_size() == 0) return static_cast<int>(steps);
+  const int64_t l = config.network().sequence_length();
+  steps = (steps + l - 1) / l * l;
+  if (steps > horizon) steps -= l;
+  return static_cast<int>(std::max(l, steps));
 }
 
 void Actor::Run(const std::atomic<bool>& stop) {
   VectorEnv& env = *env_;
   const int agents = env.total_agents(), per_world = env.agents_per_world();
   const int obs_size = env.obs_size(), act = env.act_size();
-  const int horizon = FragmentSteps(config_, agents);
   const int seq = policy_.recurrent() ? config_.network().sequence_length() : 0;
   const size_t state = policy_.state_size();
   policy_.ResetState(agents);
@@ -51,6 +53,7 @@ void Actor::Run(const std::atomic<bool>& stop) {
       policy = latest;
       policy_.Load(*policy);
     }
+    const int horizon = FragmentSteps(config_, agents, policy->fragment_samples);
     Fragment f;
     f.actor = incarnation_;
     f.sequence = sequence++;

@@ -15,10 +15,10 @@
 
 namespace swarm {
 
-// Steps per fragment for `agents` agents: time_horizon, or fewer when that would overfill
-// the learner's buffer on its own; a multiple of network.sequence_length for a recurrent
-// policy.
-int FragmentSteps(const TrainConfig& config, int agents);
+// Steps per fragment for `agents` agents: enough for `samples` agent-steps (the learner's
+// PolicySnapshot::fragment_samples; 0: its whole buffer), rounded up, at most time_horizon;
+// a multiple of network.sequence_length for a recurrent policy.
+int FragmentSteps(const TrainConfig& config, int agents, int64_t samples = 0);
 
 class Actor {
  public:

@@ -41,6 +41,9 @@ struct Fragment {
 // The policy an actor needs: flattened policy parameters and the observation normaliser.
 struct PolicySnapshot {
   int64_t version = 0;
+  // Agent-steps the learner asks of each actor's next fragments (0: a whole buffer): its
+  // buffer shared among the actors, so that every update draws on all of them.
+  int64_t fragment_samples = 0;
   std::vector<float> weights;
   std::vector<float> obs_mean, obs_inv_std;  // empty: no normalisation
 };

@@ -147,14 +147,24 @@ LocalRunResult RunLearner(const TrainConfig& config, const Scenario& scenario,
       csv << "step,mcr,value_loss,policy_loss,entropy,kl,clip_fraction,explained_variance,"
              "samples_per_s,policy_lag,rejected,updates,actors,incarnations\n";
   }
-  transport.PublishPolicy(trainer.Snapshot());
+  // Each actor's share of a buffer: the actors of a synchronous or in-process run, else
+  // those alive now.
+  std::set<uint64_t> incarnations, live;
+  auto publish = [&] {
+    const int64_t actors = std::max<int64_t>(1, link.heartbeats && !config.synchronous()
+                                                    ? static_cast<int64_t>(live.size())
+                                                    : link.sync_actors);
+    std::shared_ptr<PolicySnapshot> s = trainer.Snapshot();
+    s->fragment_samples = (config.buffer_size() + actors - 1) / actors;
+    transport.PublishPolicy(std::move(s));
+  };
+  publish();
   if (link.start) link.start(steps);
 
   Intake intake;
   std::deque<float> recent_returns;
   // Synchronous mode: each actor's parts of the current version, until every actor is in.
   std::map<uint64_t, std::vector<Fragment>> sync_pending;
-  std::set<uint64_t> incarnations, live;
   const auto start = std::chrono::steady_clock::now();
   auto last_update = start, last_poll = start;
   int64_t steps_at_last = steps, rejected_total = 0;
@@ -277,7 +287,7 @@ LocalRunResult RunLearner(const TrainConfig& config, const Scenario& scenario,
     }
     if (!ready) continue;
     const UpdateStats u = trainer.Update(std::min(1.0, static_cast<double>(steps) / total));
-    transport.PublishPolicy(trainer.Snapshot());
+    publish();
     const auto after = std::chrono::steady_clock::now();
     const double elapsed = std::chrono::duration<double>(after - start).count();
     const double rate = (steps - steps_at_last) /

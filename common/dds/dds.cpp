@@ -47,7 +47,10 @@ const char* LoopbackConfig() {
          "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>"
          "<Internal><SocketReceiveBufferSize min=\"4MiB\"/>"
          "<SocketSendBufferSize min=\"4MiB\"/>"
-         "<Watermarks><WhcHigh>8MiB</WhcHigh></Watermarks></Internal>"
+         // At most about two parts in flight per writer: the trajectory queue is the
+         // learner's reader, and a writer that buffered 8 MiB (36 parts) aged its parts past
+         // max_policy_lag (docs/benchmarks.md, "Policy lag").
+         "<Watermarks><WhcHigh>512KiB</WhcHigh></Watermarks></Internal>"
          "</Domain></CycloneDDS>";
 }
 

@@ -146,7 +146,7 @@ int DdsLearnerTransport::ReaderDepth(const RunSpec& spec) {
   // A buffer arrives in fragments cut into parts of whole agents: one part more per fragment
   // at most for the cuts.
   const size_t parts = buffer_bytes / kMaxSampleBytes + 2;
-  return static_cast<int>(std::clamp<size_t>(2 * parts, 4, 256));
+  return static_cast<int>(std::clamp<size_t>(parts, 4, 256));
 }
 
 DdsLearnerTransport::DdsLearnerTransport(const RunSpec& spec, dds_domainid_t domain)
@@ -239,6 +239,8 @@ void DdsLearnerTransport::PublishPolicy(std::shared_ptr<const PolicySnapshot> po
   swarm_wire_PolicyWeights w{};
   w.run_id = const_cast<char*>(spec_.run_id.c_str());
   w.version = policy->version;
+  w.fragment_samples =
+      static_cast<uint32_t>(std::clamp<int64_t>(policy->fragment_samples, 0, 1 << 30));
   Alias(&w.weights, policy->weights);
   Alias(&w.obs_mean, policy->obs_mean);
   Alias(&w.obs_inv_std, policy->obs_inv_std);
@@ -334,6 +336,7 @@ bool DdsActorTransport::PollWeights() {
                                              if (w.run_id == nullptr || run_id_ != w.run_id) return;
                                              auto p = std::make_shared<PolicySnapshot>();
                                              p->version = w.version;
+                                             p->fragment_samples = w.fragment_samples;
                                              p->weights = Copy(w.weights);
                                              p->obs_mean = Copy(w.obs_mean);
                                              p->obs_inv_std = Copy(w.obs_inv_std);

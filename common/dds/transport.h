@@ -62,10 +62,11 @@ class DdsLearnerTransport : public Transport {
   bool loopback_default() const { return participant_.loopback_default(); }
 
   static constexpr std::chrono::seconds kActorTimeout{3};
-  // Trajectory samples the learner queues for `spec`: two buffers' worth of parts. More
-  // only ages: a part that waits longer than max_policy_lag updates is dropped at intake,
+  // Trajectory samples the learner queues for `spec`: one buffer's worth of parts. More
+  // only ages (a part that waits longer than max_policy_lag updates is dropped at intake),
   // while a full queue makes the actors wait (backpressure) and leaves the cores to the
-  // learner.
+  // learner. The rest of the queue is in the actors' writers, bounded by the configuration's
+  // WhcHigh (dds.cpp) and kWriterDepth (docs/benchmarks.md, "Policy lag").
   static int ReaderDepth(const RunSpec& spec);
 
  private:
@@ -102,7 +103,7 @@ class DdsActorTransport : public Transport {
   void Heartbeat(const ActorInfo& status);
   // Whether a learner's trajectory reader is matched now.
   bool LearnerPresent();
-  static constexpr int kWriterDepth = 8;  // unacknowledged trajectory samples per actor
+  static constexpr int kWriterDepth = 1;  // trajectory samples per actor not yet acknowledged
 
  private:
   // Waits while no learner is there; false once closed.

@@ -1,5 +1,5 @@
-// The actor with a recurrent policy: fragments of whole sequences, each with the state that
-// entered its first step, reset where episodes end.
+// The actor: fragments of the learner's share of a buffer; with a recurrent policy, of whole
+// sequences, each with the state that entered its first step, reset where episodes end.
 #include "actor/actor.h"
 
 #include <gtest/gtest.h>
@@ -26,10 +26,54 @@ TrainConfig RecurrentConfig() {
 TEST(Actor, FragmentSteps) {
   TrainConfig c = RecurrentConfig();
   EXPECT_EQ(FragmentSteps(c, 3), 20);
-  EXPECT_EQ(FragmentSteps(c, 400), 4);  // buffer / agents = 2, at least one sequence
+  EXPECT_EQ(FragmentSteps(c, 400), 4);     // buffer / agents = 3 (rounded up), one sequence
+  EXPECT_EQ(FragmentSteps(c, 3, 30), 12);  // the learner's share: 10 steps, whole sequences
   c.mutable_network()->set_lstm_size(0);
   EXPECT_EQ(FragmentSteps(c, 3), 22);
-  EXPECT_EQ(FragmentSteps(c, 400), 2);
+  EXPECT_EQ(FragmentSteps(c, 400), 3);  // 3 x 400 >= 1000: one fragment fills the buffer
+  EXPECT_EQ(FragmentSteps(c, 10, 50), 5);
+  EXPECT_EQ(FragmentSteps(c, 10, 51), 6);
+}
+
+// An asynchronous actor cuts its fragments to the share of a buffer that the learner's latest
+// weights ask for, and follows a new share from the next fragment on.
+TEST(Actor, FragmentsFollowTheLearnersShare) {
+  TrainConfig config;
+  config.mutable_network()->add_hidden(8);
+  config.set_time_horizon(64);
+  config.set_buffer_size(600);
+  const int worlds = 4, obs = testing::CueEnv::kObs;
+  Rng init(3);
+  GaussianPolicy policy(obs, 1, config.network(), &init);
+  nn::ParameterSet params;
+  policy.Register(&params);
+  auto snapshot = std::make_shared<PolicySnapshot>();
+  snapshot->weights.resize(params.size(), 0.1f);
+  snapshot->fragment_samples = 100;  // a buffer of 600 shared by 6 actors
+  InProcessTransport transport(1);
+  transport.PublishPolicy(snapshot);
+  Actor actor(std::make_unique<testing::CueEnv>(worlds, 5, 3), config, 42, 9, &transport);
+  std::atomic<bool> stop{false};
+  std::thread t([&] { actor.Run(stop); });
+  auto take = [&] {
+    Fragment f;
+    while (!transport.Take(&f, std::chrono::milliseconds(100))) {
+    }
+    return f;
+  };
+  EXPECT_EQ(take().steps, 25);  // 100 agent-steps of 4 agents
+  auto next = std::make_shared<PolicySnapshot>(*snapshot);
+  next->version = 1;
+  next->fragment_samples = 0;  // one actor: the whole buffer, 150 steps, at most the horizon
+  transport.PublishPolicy(next);
+  // The queue holds one fragment and the actor may have made the next with the old weights.
+  Fragment f = take();
+  if (f.policy_version == 0) f = take();
+  EXPECT_EQ(f.policy_version, 1);
+  EXPECT_EQ(f.steps, 64);
+  stop = true;
+  transport.Close();
+  t.join();
 }
 
 // Replays the fragments' observations through a policy with the same weights, resetting at

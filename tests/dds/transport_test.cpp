@@ -104,6 +104,7 @@ TEST(DdsTransport, RunSpecWeightsAndTrajectoriesCross) {
   policy->weights = {1, 2, 3};
   policy->obs_mean = {0.5f};
   policy->obs_inv_std = {2};
+  policy->fragment_samples = 777;
   learner.PublishPolicy(policy);
   // The actor starts after both were published: transient-local gives it the latest.
   DdsActorTransport actor(run, 4242);
@@ -117,6 +118,7 @@ TEST(DdsTransport, RunSpecWeightsAndTrajectoriesCross) {
   ASSERT_TRUE(w);
   EXPECT_EQ(w->weights, policy->weights);
   EXPECT_EQ(w->obs_inv_std, policy->obs_inv_std);
+  EXPECT_EQ(w->fragment_samples, 777);
   // A fragment crosses whole, numbered by the transport.
   const Fragment big = Sample();
   ASSERT_TRUE(actor.Publish(big));
