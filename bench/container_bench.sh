@@ -93,10 +93,22 @@ containers() {  # containers N ENVS DIR
   run=$(basename "$dir")
   SWARM_RUN=$run SWARM_STEPS=$steps SWARM_CONFIG_EXTRA="envs_per_actor: $envs" \
     compose up -d --scale actor="$n" > "$work/up.log" 2>&1 || { cat "$work/up.log"; exit 1; }
-  local learner
+  local learner volume pid
   learner=$(compose ps -q learner)
-  until reached "$(docker exec "$learner" cat "/runs/$run/status.json" 2> /dev/null)" \
-      || [ "$(docker inspect -f '{{.State.Running}}' "$learner")" = false ]; do sleep 0.5; done
+  # Wait as cheaply as processes() does: read status.json where the volume lies on this host
+  # and watch the learner's process, not `docker exec` + `docker inspect` every 0.5 s, which
+  # cost about 0.23 s of CPU per poll (0.27-0.43 s under load: docker CLI, dockerd, containerd, runc) on this
+  # 2-core machine and took that from the containers under test (docs/benchmarks.md,
+  # "Containers"). Without access to the volume's directory (a daemon that is not local,
+  # no root), docker exec every 5 s.
+  volume=$(docker inspect -f '{{range .Mounts}}{{if eq .Destination "/runs"}}{{.Source}}{{end}}{{end}}' "$learner")
+  pid=$(docker inspect -f '{{.State.Pid}}' "$learner")
+  if [ -n "$volume" ] && [ -r "$volume" ] && [ -d "/proc/$pid" ]; then
+    until reached "$(cat "$volume/$run/status.json" 2> /dev/null)" || [ ! -d "/proc/$pid" ]; do sleep 0.5; done
+  else
+    until reached "$(docker exec "$learner" cat "/runs/$run/status.json" 2> /dev/null)" \
+        || [ "$(docker inspect -f '{{.State.Running}}' "$learner")" = false ]; do sleep 5; done
+  fi
   SWARM_RUN=$run compose stop -t 5 actor > /dev/null 2>&1
   [ "$(docker wait "$learner")" -eq 0 ] || { docker logs --tail 20 "$learner"; exit 1; }
   mkdir -p "$dir"
