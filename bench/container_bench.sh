@@ -97,9 +97,9 @@ containers() {  # containers N ENVS DIR
   learner=$(compose ps -q learner)
   # Wait as cheaply as processes() does: read status.json where the volume lies on this host
   # and watch the learner's process, not `docker exec` + `docker inspect` every 0.5 s, which
-  # cost about 0.23 s of CPU per poll (0.27-0.43 s under load: docker CLI, dockerd, containerd, runc) on this
-  # 2-core machine and took that from the containers under test (docs/benchmarks.md,
-  # "Containers"). Without access to the volume's directory (a daemon that is not local,
+  # cost about 0.23 s of CPU per poll (0.27-0.43 s under load: docker CLI, dockerd,
+  # containerd, runc) on this 2-core machine and took that from the containers under test
+  # (docs/benchmarks.md, "Containers"). Without access to the volume's directory (a daemon that is not local,
   # no root), docker exec every 5 s.
   volume=$(docker inspect -f '{{range .Mounts}}{{if eq .Destination "/runs"}}{{.Source}}{{end}}{{end}}' "$learner")
   pid=$(docker inspect -f '{{.State.Pid}}' "$learner")
