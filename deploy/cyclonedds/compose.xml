@@ -10,7 +10,8 @@
   re-joins the multicast group on the new interface and that actor is lost for good;
   unicast to a fixed address recovers in a few seconds. Sizes as in the built-in loopback
   configuration (common/dds/dds.cpp): 64 KiB datagrams, 4 MiB socket buffers (the host's
-  net.core.rmem_max and wmem_max must allow them), 8 MiB writer history.
+  net.core.rmem_max and wmem_max must allow them), 512 KiB of writer history (about two
+  parts in flight per actor; more only ages them, docs/benchmarks.md "Policy lag").
   ${SWARM_LEARNER_HOST} (default "learner") may be any host name or address.
 -->
 <CycloneDDS xmlns="https://cdds.io/config">
@@ -34,7 +35,7 @@
     <Internal>
       <SocketReceiveBufferSize min="4MiB"/>
       <SocketSendBufferSize min="4MiB"/>
-      <Watermarks><WhcHigh>8MiB</WhcHigh></Watermarks>
+      <Watermarks><WhcHigh>512KiB</WhcHigh></Watermarks>
     </Internal>
   </Domain>
 </CycloneDDS>

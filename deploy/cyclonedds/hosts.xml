@@ -32,7 +32,7 @@
     <Internal>
       <SocketReceiveBufferSize min="4MiB"/>
       <SocketSendBufferSize min="4MiB"/>
-      <Watermarks><WhcHigh>8MiB</WhcHigh></Watermarks>
+      <Watermarks><WhcHigh>512KiB</WhcHigh></Watermarks>
     </Internal>
   </Domain>
 </CycloneDDS>
