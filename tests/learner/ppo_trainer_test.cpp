@@ -77,6 +77,9 @@ TEST(Trainer, ResumeFromCheckpointIsBitIdentical) {
   lstm.mutable_network()->set_lstm_size(16);
   lstm.mutable_network()->set_sequence_length(8);
   cases.emplace_back("TPPO+LSTM", lstm);
+  TrainConfig values = SmallConfig(PPO);  // the returns' statistics come back too
+  values.mutable_ppo()->set_normalize_values(true);
+  cases.emplace_back("PPO+normalize_values", values);
   for (const auto& [algorithm, config] : cases) {
     const int n = 4;
     const std::vector<Fragment> fragments = Record(config, n + 1);
