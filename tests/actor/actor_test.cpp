@@ -66,9 +66,13 @@ TEST(Actor, FragmentsFollowTheLearnersShare) {
   next->version = 1;
   next->fragment_samples = 0;  // one actor: the whole buffer, 150 steps, at most the horizon
   transport.PublishPolicy(next);
-  // The queue holds one fragment and the actor may have made the next with the old weights.
+  // Fragments the actor began before it saw version 1 (at most the queued one and the one
+  // it was making) keep the old share; the first of version 1 has the new one.
   Fragment f = take();
-  if (f.policy_version == 0) f = take();
+  for (int i = 0; i < 3 && f.policy_version == 0; ++i) {
+    EXPECT_EQ(f.steps, 25);
+    f = take();
+  }
   EXPECT_EQ(f.policy_version, 1);
   EXPECT_EQ(f.steps, 64);
   stop = true;
