@@ -133,10 +133,10 @@ void PpoTrainer::Add(const Fragment& f) {
   }
   // The critic's outputs are normalised returns: back to the returns' units for GAE.
   if (config_.ppo().normalize_values()) {
-    const float m = static_cast<float>(value_stats_.mean()[0]),
-                sd = static_cast<float>(std::sqrt(std::max(value_stats_.Variance(0), 1e-8)));
+    std::vector<float> m, inv;
+    value_stats_.Normalizer(&m, &inv);
     for (auto* v : {&step_value, &bootstrap, &final_value})
-      for (float& x : *v) x = m + sd * x;
+      for (float& x : *v) x = m[0] + x / inv[0];
   }
   obs_.resize((base + samples) * obs_size_);
   actions_.resize((base + samples) * act_size_);
@@ -199,14 +199,14 @@ UpdateStats PpoTrainer::Update(double progress) {
   if (config_.ppo().normalize_advantages()) NormalizeAdvantages(std::span<float>(adv_.data(), n));
   // Value normalisation: the statistics take in this buffer's returns, then the critic's
   // targets (and the old values, for clip_value) are the returns so scaled.
-  double value_var = 1;
+  float value_var = 1;
   if (config_.ppo().normalize_values()) {
     value_stats_.Add(returns_, static_cast<int>(n));
-    value_var = std::max(value_stats_.Variance(0), 1e-8);
-    const float m = static_cast<float>(value_stats_.mean()[0]),
-                inv = static_cast<float>(1.0 / std::sqrt(value_var));
+    std::vector<float> m, inv;
+    value_stats_.Normalizer(&m, &inv);
+    value_var = 1 / (inv[0] * inv[0]);
     for (auto* v : {&returns_, &values_})
-      for (float& x : *v) x = (x - m) * inv;
+      for (float& x : *v) x = (x - m[0]) * inv[0];
   }
   const bool tppo = config_.algorithm() == TPPO;
   if (tppo) old_policy_.Load(*Snapshot());
@@ -377,13 +377,14 @@ bool PpoTrainer::LoadState(const CheckpointState& st) {
   if (st.obs_size() != obs_size_ || st.act_size() != act_size_ ||
       st.weights_size() != params_.size() || st.optimizer_size() != adam_->state_size() ||
       st.obs_stats().mean_size() != obs_size_ || st.obs_stats().m2_size() != obs_size_ ||
-      st.rng_state_size() != 4 ||
-      (config_.ppo().normalize_values() && !RunningStats(1).Load(st.value_stats())))
+      st.rng_state_size() != 4)
     return false;
+  RunningStats values(1);
+  if (config_.ppo().normalize_values() && !values.Load(st.value_stats())) return false;
   params_.Unflatten({st.weights().data(), static_cast<size_t>(st.weights_size())});
   adam_->UnflattenState({st.optimizer().data(), static_cast<size_t>(st.optimizer_size())});
   obs_stats_.Load(st.obs_stats());
-  if (config_.ppo().normalize_values()) value_stats_.Load(st.value_stats());
+  value_stats_ = std::move(values);
   version_ = st.policy_version();
   updates_ = st.updates();
   uint64_t r[4];
