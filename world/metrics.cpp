@@ -6,17 +6,21 @@
 
 namespace swarm {
 
-double SurroundFraction(const World& world) {
+SurroundShares SurroundSharesOf(const World& world) {
   const float ds = world.scenario().sensing().safe_distance();
   const float dc = world.scenario().sensing().comm_radius();
-  int in = 0;
+  int close = 0, far = 0;
   for (int a = 0; a < world.num_agents(); ++a) {
     const float d =
         Distance(world.agent_positions()[a], world.target_positions()[world.agent_target()[a]]);
-    in += d >= ds && d <= dc;
+    close += d < ds;
+    far += d > dc;
   }
-  return static_cast<double>(in) / world.num_agents();
+  const double n = world.num_agents();
+  return {close / n, (n - close - far) / n, far / n};
 }
+
+double SurroundFraction(const World& world) { return SurroundSharesOf(world).surround; }
 
 void EpisodeMetrics::Begin(const World& world, int episode) {
   r_ = EpisodeResult{};
@@ -27,10 +31,10 @@ void EpisodeMetrics::Begin(const World& world, int episode) {
 }
 
 void EpisodeMetrics::Record(const World& world) {
-  const double s = SurroundFraction(world);
+  const SurroundShares s = SurroundSharesOf(world);
   surround_.push_back(s);
   ++r_.steps;
-  if (r_.first_surround_step < 0 && s >= 0.8) r_.first_surround_step = world.step();
+  if (r_.first_surround_step < 0 && s.surround >= 0.8) r_.first_surround_step = world.step();
   if (world.step() % 50 == 0) {
     std::vector<int> row(1 + world.num_components(), 0);
     row[0] = world.step();
@@ -60,9 +64,15 @@ void EpisodeMetrics::Record(const World& world) {
 EpisodeResult EpisodeMetrics::Finish(const World& world) const {
   EpisodeResult r = r_;
   const size_t tail = std::min<size_t>(100, surround_.size());
-  double sum = 0;
-  for (size_t i = surround_.size() - tail; i < surround_.size(); ++i) sum += surround_[i];
-  r.surround_fraction = tail > 0 ? sum / tail : SurroundFraction(world);
+  SurroundShares mean = tail > 0 ? SurroundShares{} : SurroundSharesOf(world);
+  for (size_t i = surround_.size() - tail; i < surround_.size(); ++i) {
+    mean.too_close += surround_[i].too_close / tail;
+    mean.surround += surround_[i].surround / tail;
+    mean.too_far += surround_[i].too_far / tail;
+  }
+  r.surround_fraction = mean.surround;
+  r.too_close_fraction = mean.too_close;
+  r.too_far_fraction = mean.too_far;
   if (r.steps > 0)
     for (double* v :
          {&r.navigation, &r.organisation, &r.safety, &r.swarm, &r.penalty, &r.multi_swarm})
@@ -86,6 +96,8 @@ std::string EpisodeResult::ToJson() const {
   };
   o << "{\"episode\": " << episode << ", \"steps\": " << steps
     << ", \"surround_fraction\": " << surround_fraction
+    << ", \"too_close_fraction\": " << too_close_fraction
+    << ", \"too_far_fraction\": " << too_far_fraction
     << ", \"first_surround_step\": " << first_surround_step
     << ", \"obstacle_collisions\": " << obstacle_collisions
     << ", \"agent_collisions\": " << agent_collisions << ", \"exits\": " << exits

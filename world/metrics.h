@@ -15,6 +15,9 @@ struct EpisodeResult {
   // Agents within [D_s, D_c] (Euclidean) of their assigned target, averaged over the last
   // 100 steps.
   double surround_fraction = 0;
+  // The rest of the agents, over the same steps: closer than D_s to their target, and
+  // farther than D_c (too_close + surround + too_far = 1).
+  double too_close_fraction = 0, too_far_fraction = 0;
   // First step at which at least 80% of the agents surround; -1 if never.
   int first_surround_step = -1;
   int64_t obstacle_collisions = 0, agent_collisions = 0, exits = 0;
@@ -30,7 +33,13 @@ struct EpisodeResult {
   std::string ToJson() const;
 };
 
-// Fraction of agents within [D_s, D_c] of their assigned target now.
+// Fractions of agents closer than D_s to their assigned target now, within [D_s, D_c]
+// (surrounding it), and farther than D_c.
+struct SurroundShares {
+  double too_close = 0, surround = 0, too_far = 0;
+};
+SurroundShares SurroundSharesOf(const World& world);
+// SurroundSharesOf(world).surround.
 double SurroundFraction(const World& world);
 
 class EpisodeMetrics {
@@ -42,7 +51,7 @@ class EpisodeMetrics {
 
  private:
   EpisodeResult r_;
-  std::vector<double> surround_;
+  std::vector<SurroundShares> surround_;
   int64_t spawn_failures_start_ = 0;
 };
 

@@ -10,6 +10,7 @@
 #include <limits>
 #include <vector>
 
+#include "world/metrics.h"
 #include "world/scenario.h"
 #include "world/scripted.h"
 #include "world/sensing.h"
@@ -412,6 +413,39 @@ TEST(WorldTest, ObservationLayout) {
   std::vector<float> again(obs.size());
   w.Observe(again);
   EXPECT_EQ(std::memcmp(again.data(), obs.data(), obs.size() * sizeof(float)), 0);
+}
+
+// Surround shares: with D_s = 3 and D_c = 9 around the target at (20, 20, 20), one agent
+// closer than D_s, two in the band (one on each edge) and one beyond D_c; the episode's
+// shares are the means over the recorded steps.
+TEST(WorldTest, SurroundSharesSplitTooCloseBandAndTooFar) {
+  Scenario s = BaseScenario(4, 40, {20, 20, 20});
+  ValidateScenario(s, nullptr);
+  World w(s, 1);
+  const Vec3f at[] = {{21, 20, 20}, {23, 20, 20}, {20, 29, 20}, {20, 20, 30}};
+  auto place = [&](float far_x) {
+    for (int a = 0; a < 4; ++a) w.SetAgentPosition(a, at[a]);
+    w.SetAgentPosition(3, {far_x, 20, 20});
+    w.Sense();
+  };
+  place(30);
+  const SurroundShares now = SurroundSharesOf(w);
+  EXPECT_DOUBLE_EQ(now.too_close, 0.25);
+  EXPECT_DOUBLE_EQ(now.surround, 0.5);
+  EXPECT_DOUBLE_EQ(now.too_far, 0.25);
+  EXPECT_DOUBLE_EQ(SurroundFraction(w), 0.5);
+  // Two steps as above, then two with the far agent brought into the band.
+  EpisodeMetrics m;
+  m.Begin(w, 0);
+  for (const float x : {30.0f, 30.0f, 25.0f, 25.0f}) {
+    place(x);
+    m.Record(w);
+  }
+  const EpisodeResult r = m.Finish(w);
+  EXPECT_DOUBLE_EQ(r.too_close_fraction, 0.25);
+  EXPECT_DOUBLE_EQ(r.surround_fraction, 0.625);
+  EXPECT_DOUBLE_EQ(r.too_far_fraction, 0.125);
+  EXPECT_NE(r.ToJson().find("\"too_far_fraction\": 0.125"), std::string::npos) << r.ToJson();
 }
 
 Scenario TwoTargets(Vec3f t0, Vec3f t1) {
