@@ -5,6 +5,7 @@
 
 #include "world/geodesic.h"
 #include "world/geometry.h"
+#include "world/sensing.h"
 
 namespace swarm {
 namespace {
@@ -36,7 +37,8 @@ float EffectiveVoxelSize(const Scenario& s) {
 }
 
 int ObservationSize(const Scenario& s) {
-  return 3 + 1 + 3 * s.sensing().histogram_bins() + s.sensing().tof_sensors() + 3;
+  return 3 + 1 + 3 * s.sensing().histogram_bins() + s.sensing().tof_sensors() + 3 +
+         3 * s.sensing().nearest_neighbours();
 }
 
 Scenario LoadScenario(const std::string& path) {
@@ -82,6 +84,7 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
                                       Checker::Str(sen.comm_radius()));
   c.InRange("sensing.histogram_bins", sen.histogram_bins(), 1, 1024);
   c.InRange("sensing.tof_sensors", sen.tof_sensors(), 0, 1024);
+  c.InRange("sensing.nearest_neighbours", sen.nearest_neighbours(), 0, kMaxNearestNeighbours);
   c.Positive("sensing.sensor_range", sen.sensor_range());
 
   for (int i = 0; i < s.obstacles_size(); ++i) {

@@ -39,6 +39,30 @@ void HvcHistogram(std::span<const Vec3f> positions, int self, const HvcParams& p
   }
 }
 
+void NearestOffsets(std::span<const Vec3f> positions, int self, float radius,
+                    std::span<float> out) {
+  std::fill(out.begin(), out.end(), 0.0f);
+  const int count = std::min(static_cast<int>(out.size() / 3), kMaxNearestNeighbours);
+  if (count == 0) return;
+  // Insertion into a list of the nearest `count` so far, by squared distance.
+  float best[kMaxNearestNeighbours];
+  int found = 0;
+  const Vec3f me = positions[self];
+  for (int x = 0; x < static_cast<int>(positions.size()); ++x) {
+    if (x == self) continue;
+    const Vec3f d = positions[x] - me;
+    const float b2 = Dot(d, d);
+    if (b2 > radius * radius || (found == count && b2 >= best[found - 1])) continue;
+    int i = found < count ? found++ : count - 1;
+    for (; i > 0 && best[i - 1] > b2; --i) {
+      best[i] = best[i - 1];
+      std::copy_n(&out[3 * (i - 1)], 3, &out[3 * i]);
+    }
+    best[i] = b2;
+    for (int k = 0; k < 3; ++k) out[3 * i + k] = d[k] / radius;
+  }
+}
+
 float OrganisationReward(std::span<const Vec3f> positions, int self, const RewardParams& p,
                          const Vec3f* target) {
   const Vec3f me = positions[self];

@@ -35,6 +35,12 @@ struct HvcParams {
 void HvcHistogram(std::span<const Vec3f> positions, int self, const HvcParams& params,
                   std::span<float> out);
 
+// The offsets from agent `self` to its out.size() / 3 nearest other agents within `radius`,
+// divided by `radius`, nearest first; zeros where there are fewer (sensing.nearest_neighbours).
+// At most kMaxNearestNeighbours are located; slots beyond stay zero.
+inline constexpr int kMaxNearestNeighbours = 64;
+void NearestOffsets(std::span<const Vec3f> positions, int self, float radius, std::span<float> out);
+
 struct RewardParams {
   float comm_radius = 9;    // D_c
   float safe_distance = 3;  // D_s

@@ -72,6 +72,7 @@ World::World(const Scenario& scenario, uint64_t seed)
   sensor_range_ = scenario.sensing().sensor_range();
   bins_ = scenario.sensing().histogram_bins();
   tof_count_ = scenario.sensing().tof_sensors();
+  neighbours_ = scenario.sensing().nearest_neighbours();
   tof_dirs_ = TofDirections(tof_count_);
   if (scenario.agents().has_spawn_box()) {
     spawn_lo_ = ToVec(scenario.agents().spawn_box().min());
@@ -600,6 +601,7 @@ void World::Observe(std::span<float> obs) const {
     float* v = o + 4 + 3 * bins_ + tof_count_;
     v[0] = agent_vel_[a].x * inv_vmax, v[1] = agent_vel_[a].y * inv_vmax;
     v[2] = agent_vel_[a].z * inv_vmax;
+    NearestOffsets(agent_pos_, a, dc_, std::span<float>(v + 3, 3 * neighbours_));
   }
 }
 

@@ -123,7 +123,7 @@ class World {
   int obs_size_ = 0;
   int step_ = 0;
   float arena_ = 0, dt_ = 0, radius_ = 0, ds_ = 0, dc_ = 0, sensor_range_ = 0;
-  int bins_ = 0, tof_count_ = 0;
+  int bins_ = 0, tof_count_ = 0, neighbours_ = 0;
   Vec3f spawn_lo_, spawn_hi_, target_lo_, target_hi_;
 
   std::unique_ptr<Bullet> bullet_;

@@ -2,14 +2,20 @@
 // small formation scenario, must lift the mean cumulative reward well above a random
 // policy's. Thresholds come from measured runs (docs/results.md), with margin.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numeric>
 #include <vector>
 
+#include "common/policy.h"
+#include "learner/checkpoint.h"
 #include "learner/config.h"
+#include "learner/trainer.h"
 #include "tests/common/cue_env.h"
 #include "tools/local_run.h"
+#include "world/metrics.h"
 #include "world/scenario.h"
 #include "world/world.h"
 
@@ -91,6 +97,54 @@ void ExpectBeatsRandom(const char* name, const std::string& config_file) {
 TEST(Learning, PpoBeatsRandom) { ExpectBeatsRandom("PPO", "ppo.pbtxt"); }
 
 TEST(Learning, TppoBeatsRandom) { ExpectBeatsRandom("TPPO", "tppo.pbtxt"); }
+
+// The default of ./swarm train, configs/ppo_fast.pbtxt, on exp1a_formation: after 2M
+// agent-steps the swarm surrounds its target (at least 0.8 of it in [D_s, D_c], as
+// EpisodeMetrics' first_surround_step counts a surrounding swarm) on unseen seeds, with the
+// deterministic actions swarm_sim --policy uses. Measured (docs/results.md, "Short runs"):
+// 0.97-1.00 asynchronously; this synchronous run in the test's output.
+TEST(Learning, PpoFastSurroundsOnExp1aIn2MSteps) {
+  const std::string src = SWARM_SOURCE_DIR;
+  const Scenario s = LoadScenario(src + "/scenarios/exp1a_formation.pbtxt");
+  TrainConfig c = LoadTrainConfig(src + "/configs/ppo_fast.pbtxt");
+  c.set_synchronous(true);  // reproducible
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("swarm_learning_exp1a_" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  LocalRunOptions o;
+  o.actors = 2;
+  o.steps = 2000000;
+  o.quiet = true;
+  o.run_dir = dir.string();
+  const LocalRunResult r = TrainLocal(c, s, o);
+  ASSERT_TRUE(r.ok) << r.error;
+  const CheckpointState st = ReadCheckpoint(r.checkpoint);
+  std::filesystem::remove_all(dir);
+  const std::shared_ptr<PolicySnapshot> snapshot = PolicyFromCheckpoint(st);
+  ASSERT_NE(snapshot, nullptr);
+  for (const uint64_t seed : {101, 102}) {
+    World w(s, seed);
+    Rng rng(seed);
+    GaussianPolicy policy(w.obs_size(), 3, c.network(), &rng);
+    ASSERT_TRUE(policy.Load(*snapshot));
+    const int n = w.num_agents();
+    std::vector<float> obs(static_cast<size_t>(n) * w.obs_size()), actions(3 * n), logp(n),
+        rewards(n);
+    EpisodeMetrics m;
+    m.Begin(w, 0);
+    for (bool done = false; !done;) {
+      w.Observe(obs);
+      policy.Act(obs, n, &rng, true, actions, logp);
+      done = w.Step(actions, obs, rewards);
+      m.Record(w);
+    }
+    const EpisodeResult e = m.Finish(w);
+    std::printf("exp1a seed %llu: surround %.2f, too close %.2f, too far %.2f, from step %d\n",
+                static_cast<unsigned long long>(seed), e.surround_fraction, e.too_close_fraction,
+                e.too_far_fraction, e.first_surround_step);
+    EXPECT_GE(e.surround_fraction, 0.8) << "seed " << seed;
+  }
+}
 
 TEST(Learning, SacBeatsRandom) {
   const double random = RandomPolicyReturn(Small(), 10);

@@ -89,6 +89,30 @@ TEST(HvcHistogramTest, HandPlacedNeighbours) {
   for (int i = 0; i < 12; ++i) EXPECT_NEAR(out[i], expected[i], 1e-6f) << "entry " << i;
 }
 
+// Nearest neighbours within D_c = 8, nearest first, offsets / D_c, zeros in the spare slots.
+TEST(NearestOffsetsTest, NearestFirstWithinRadius) {
+  const std::vector<Vec3f> positions = {
+      {16, 10, 10},  // 0: b = 6
+      {10, 10, 10},  // 1: the agent itself
+      {10, 8, 10},   // 2: b = 2
+      {10, 10, 19},  // 3: b = 9 > D_c: not seen
+      {7, 10, 14},   // 4: b = 5
+  };
+  std::vector<float> out(12, 7.0f);  // 4 slots; stale values must be overwritten
+  NearestOffsets(positions, 1, 8.0f, out);
+  const std::vector<float> expected = {0,        -2 / 8.0f, 0, -3 / 8.0f, 0, 4 / 8.0f,
+                                       6 / 8.0f, 0,         0, 0,         0, 0};
+  for (int i = 0; i < 12; ++i) EXPECT_FLOAT_EQ(out[i], expected[i]) << "entry " << i;
+  // One slot keeps only the nearest, whatever the order the agents come in.
+  std::vector<float> one(3);
+  NearestOffsets(positions, 1, 8.0f, one);
+  EXPECT_FLOAT_EQ(one[1], -2 / 8.0f);
+  EXPECT_FLOAT_EQ(one[0], 0);
+  // A lone agent sees nothing.
+  NearestOffsets(std::vector<Vec3f>{{1, 2, 3}}, 0, 8.0f, out);
+  for (const float v : out) EXPECT_EQ(v, 0.0f);
+}
+
 TEST(HvcHistogramTest, LoneAgentAndFarNeighboursGiveZeros) {
   const std::vector<Vec3f> positions = {{0, 0, 0}, {20, 0, 0}, {0, -9.5f, 0}};
   const HvcParams params{8, 9.0f, 2};

@@ -364,17 +364,19 @@ TEST(WorldTest, StepClampsActionsAndZeroesNan) {
   }
 }
 
-// (f) Observation layout: P (3), sigma code (1), HVC (3K), ToF (J), velocity (3).
+// (f) Observation layout: P (3), sigma code (1), HVC (3K), ToF (J), velocity (3), the offsets
+// to the N nearest neighbours (3N).
 TEST(WorldTest, ObservationLayout) {
   Scenario s = BaseScenario(4, 20, {15, 10, 10});
   s.mutable_sensing()->set_histogram_bins(8);
   s.mutable_sensing()->set_tof_sensors(10);
+  s.mutable_sensing()->set_nearest_neighbours(2);
   AddBox(&s, {10, 10, 10}, {1, 12, 12});
   ValidateScenario(s, nullptr);
   World w(s, 3);
-  const int k = 8, j = 10, n = 4;
-  ASSERT_EQ(w.obs_size(), 3 + 1 + 3 * k + j + 3);  // 41
-  ASSERT_EQ(ObservationSize(s), 41);
+  const int k = 8, j = 10, n = 4, nn = 2;
+  ASSERT_EQ(w.obs_size(), 3 + 1 + 3 * k + j + 3 + 3 * nn);  // 47
+  ASSERT_EQ(ObservationSize(s), 47);
   w.SetAgentPosition(0, {5, 10, 10});
   w.SetAgentPosition(1, {7, 11, 9});
   w.SetAgentPosition(2, {8.5f, 8, 10});  // 1 from the wall: ToF reads
@@ -386,7 +388,7 @@ TEST(WorldTest, ObservationLayout) {
     w.Step(actions, obs, rewards);
   }
   const float dc = s.sensing().comm_radius(), vmax = s.agents().max_speed();
-  bool any_tof = false, any_velocity = false;
+  bool any_tof = false, any_velocity = false, any_neighbour = false;
   for (int a = 0; a < n; ++a) {
     const float* o = &obs[a * w.obs_size()];
     EXPECT_EQ(o[0], w.target_direction()[a].x);
@@ -406,9 +408,16 @@ TEST(WorldTest, ObservationLayout) {
     EXPECT_FLOAT_EQ(o[4 + 3 * k + j + 1], v.y / vmax);
     EXPECT_FLOAT_EQ(o[4 + 3 * k + j + 2], v.z / vmax);
     any_velocity |= Norm(v) > 0;
+    std::vector<float> near(3 * nn);
+    NearestOffsets(w.agent_positions(), a, dc, near);
+    for (int i = 0; i < 3 * nn; ++i) {
+      EXPECT_FLOAT_EQ(o[4 + 3 * k + j + 3 + i], near[i]) << a << " neighbour " << i;
+      any_neighbour |= near[i] != 0;
+    }
   }
   EXPECT_TRUE(any_tof);
   EXPECT_TRUE(any_velocity);
+  EXPECT_TRUE(any_neighbour);
   // Observe() writes what Step() wrote.
   std::vector<float> again(obs.size());
   w.Observe(again);
