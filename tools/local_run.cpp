@@ -80,14 +80,15 @@ void DrawCurves(const std::string& run_dir) {
   const std::string gp = run_dir + "/curves.gp";
   std::ofstream s(gp);
   s << "set terminal pngcairo size 1400,900 font ',11' noenhanced\nset output '" << png << "'\n"
-    << "set datafile separator ','\nset key off\nset grid\nset xlabel 'agent-steps'\n"
+    << "set datafile separator ','\nset key off\nset grid\nset xlabel 'agent-steps (millions)'\n"
     << "set multiplot layout 2,2 title 'training curves (cf. the paper, Fig. 5)'\n";
   const char* panels[4][2] = {{"2", "mean cumulative reward (MCR)"},
                               {"3", "value loss"},
                               {"4", "policy loss"},
                               {"5", "entropy"}};
   for (auto& p : panels)
-    s << "set title '" << p[1] << "'\nplot '" << csv << "' every ::1 u 1:" << p[0] << " w l lw 2\n";
+    s << "set title '" << p[1] << "'\nplot '" << csv << "' every ::1 u ($1/1e6):" << p[0]
+      << " w l lw 2\n";
   s << "unset multiplot\n";
   s.close();
   if (std::system(("gnuplot '" + gp + "' 2>/dev/null").c_str()) != 0)
