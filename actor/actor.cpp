@@ -43,8 +43,20 @@ void Actor::Run(const std::atomic<bool>& stop) {
   if (!policy || !policy_.Load(*policy)) return;
   std::vector<float> episode_return(env.num_worlds(), 0.0f);
   uint64_t sequence = 0;
+  // Asynchronous: once this many fragments are out on one version, wait for the next. The
+  // learner takes about one fragment per actor per update, so any later one would reach it
+  // more than max_policy_lag versions late and be dropped; and an actor that goes on writing
+  // to a learner that has stopped taking holds up the learner's DDS shutdown.
+  const int64_t per_version = static_cast<int64_t>(config_.max_policy_lag()) + 1;
+  int64_t on_version = 0;
   while (!stop.load()) {
+    const PolicySnapshot* before = policy.get();
     if (config_.synchronous() && sequence > 0) {
+      policy = transport_->WaitPolicy(policy->version + 1);
+      if (!policy) return;
+      policy_.Load(*policy);
+    } else if (on_version >= per_version) {
+      ++waits_;
       policy = transport_->WaitPolicy(policy->version + 1);
       if (!policy) return;
       policy_.Load(*policy);
@@ -53,6 +65,8 @@ void Actor::Run(const std::atomic<bool>& stop) {
       policy = latest;
       policy_.Load(*policy);
     }
+    // Any new snapshot, also a restarted learner's at the same version, starts a new count.
+    if (policy.get() != before) on_version = 0;
     const int horizon = FragmentSteps(config_, agents, policy->fragment_samples);
     Fragment f;
     f.actor = incarnation_;
@@ -104,6 +118,7 @@ void Actor::Run(const std::atomic<bool>& stop) {
     policy_version_ = policy->version;
     if (stop.load() || !transport_->Publish(std::move(f))) return;
     ++fragments_;
+    ++on_version;
   }
 }
 

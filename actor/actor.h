@@ -32,7 +32,8 @@ class Actor {
 
   // Loops until `stop` is set or the transport closes: waits for a policy, then steps its
   // worlds and publishes one fragment of `time_horizon` steps after another. In synchronous
-  // mode each fragment waits for the policy version after the previous fragment's.
+  // mode each fragment waits for the policy version after the previous fragment's; otherwise
+  // after max_policy_lag + 1 fragments on one version the actor waits for the next.
   // A recurrent policy's fragments hold a whole number of sequences (network.
   // sequence_length steps each) and the state that entered each sequence's first step.
   void Run(const std::atomic<bool>& stop);
@@ -41,6 +42,8 @@ class Actor {
   int64_t steps() const { return steps_; }
   int64_t policy_version() const { return policy_version_; }
   int64_t fragments() const { return fragments_; }
+  // Times it began to wait for a new version after max_policy_lag + 1 fragments on one.
+  int64_t waits() const { return waits_; }
   int envs() const { return env_->num_worlds(); }
   int agents() const { return env_->total_agents(); }
 
@@ -51,7 +54,7 @@ class Actor {
   Transport* transport_;
   std::unique_ptr<VectorEnv> env_;
   GaussianPolicy policy_;
-  std::atomic<int64_t> steps_{0}, policy_version_{-1}, fragments_{0};
+  std::atomic<int64_t> steps_{0}, policy_version_{-1}, fragments_{0}, waits_{0};
 };
 
 }  // namespace swarm

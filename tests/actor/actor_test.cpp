@@ -23,6 +23,42 @@ TrainConfig RecurrentConfig() {
   return c;
 }
 
+// A snapshot of `config`'s network for the cue environment with every weight 0.1.
+std::shared_ptr<PolicySnapshot> FlatSnapshot(const TrainConfig& config) {
+  Rng init(3);
+  GaussianPolicy policy(testing::CueEnv::kObs, 1, config.network(), &init);
+  nn::ParameterSet params;
+  policy.Register(&params);
+  auto snapshot = std::make_shared<PolicySnapshot>();
+  snapshot->weights.resize(params.size(), 0.1f);
+  return snapshot;
+}
+
+// Publishes a copy of `snapshot` as `version`.
+void PublishVersion(InProcessTransport* transport, const PolicySnapshot& snapshot,
+                    int64_t version) {
+  auto next = std::make_shared<PolicySnapshot>(snapshot);
+  next->version = version;
+  transport->PublishPolicy(next);
+}
+
+// Runs `actor` on a thread of its own until destroyed, which closes the transport.
+class ActorThread {
+ public:
+  ActorThread(Actor* actor, InProcessTransport* transport)
+      : transport_(transport), thread_([this, actor] { actor->Run(stop_); }) {}
+  ~ActorThread() {
+    stop_ = true;
+    transport_->Close();
+    thread_.join();
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  InProcessTransport* transport_;
+  std::thread thread_;
+};
+
 TEST(Actor, FragmentSteps) {
   TrainConfig c = RecurrentConfig();
   EXPECT_EQ(FragmentSteps(c, 3), 20);
@@ -42,19 +78,12 @@ TEST(Actor, FragmentsFollowTheLearnersShare) {
   config.mutable_network()->add_hidden(8);
   config.set_time_horizon(64);
   config.set_buffer_size(600);
-  const int worlds = 4, obs = testing::CueEnv::kObs;
-  Rng init(3);
-  GaussianPolicy policy(obs, 1, config.network(), &init);
-  nn::ParameterSet params;
-  policy.Register(&params);
-  auto snapshot = std::make_shared<PolicySnapshot>();
-  snapshot->weights.resize(params.size(), 0.1f);
+  const auto snapshot = FlatSnapshot(config);
   snapshot->fragment_samples = 100;  // a buffer of 600 shared by 6 actors
   InProcessTransport transport(1);
   transport.PublishPolicy(snapshot);
-  Actor actor(std::make_unique<testing::CueEnv>(worlds, 5, 3), config, 42, 9, &transport);
-  std::atomic<bool> stop{false};
-  std::thread t([&] { actor.Run(stop); });
+  Actor actor(std::make_unique<testing::CueEnv>(4, 5, 3), config, 42, 9, &transport);
+  ActorThread running(&actor, &transport);
   auto take = [&] {
     Fragment f;
     while (!transport.Take(&f, std::chrono::milliseconds(100))) {
@@ -62,10 +91,9 @@ TEST(Actor, FragmentsFollowTheLearnersShare) {
     return f;
   };
   EXPECT_EQ(take().steps, 25);  // 100 agent-steps of 4 agents
-  auto next = std::make_shared<PolicySnapshot>(*snapshot);
-  next->version = 1;
-  next->fragment_samples = 0;  // one actor: the whole buffer, 150 steps, at most the horizon
-  transport.PublishPolicy(next);
+  PolicySnapshot next = *snapshot;
+  next.fragment_samples = 0;  // one actor: the whole buffer, 150 steps, at most the horizon
+  PublishVersion(&transport, next, 1);
   // Fragments the actor began before it saw version 1 (at most the queued one and the one
   // it was making) keep the old share; the first of version 1 has the new one.
   Fragment f = take();
@@ -75,9 +103,34 @@ TEST(Actor, FragmentsFollowTheLearnersShare) {
   }
   EXPECT_EQ(f.policy_version, 1);
   EXPECT_EQ(f.steps, 64);
-  stop = true;
-  transport.Close();
-  t.join();
+}
+
+// Asynchronous: after max_policy_lag + 1 fragments on one version the actor waits for the
+// next version, instead of making fragments the learner would drop for lag (and writing on
+// to a learner that has stopped taking).
+TEST(Actor, WaitsForANewVersionAfterMaxPolicyLagPlusOneFragments) {
+  TrainConfig config;
+  config.mutable_network()->add_hidden(8);
+  config.set_time_horizon(64);
+  config.set_buffer_size(16);  // 4 steps of 4 agents
+  config.set_max_policy_lag(2);
+  const auto snapshot = FlatSnapshot(config);
+  InProcessTransport transport(16);  // room for more than the actor may send
+  transport.PublishPolicy(snapshot);
+  Actor actor(std::make_unique<testing::CueEnv>(4, 5, 3), config, 42, 9, &transport);
+  ActorThread running(&actor, &transport);
+  for (int64_t version = 0; version < 2; ++version) {
+    for (int i = 0; i < 3; ++i) {
+      Fragment f;
+      ASSERT_TRUE(transport.Take(&f, std::chrono::seconds(5))) << version << " " << i;
+      EXPECT_EQ(f.policy_version, version);
+    }
+    Fragment extra;
+    EXPECT_FALSE(transport.Take(&extra, std::chrono::milliseconds(300)))
+        << "a fourth fragment on version " << version;
+    EXPECT_EQ(actor.waits(), version + 1);
+    PublishVersion(&transport, *snapshot, version + 1);
+  }
 }
 
 // Replays the fragments' observations through a policy with the same weights, resetting at
@@ -97,19 +150,15 @@ TEST(Actor, RecurrentFragmentsCarryTheStateEnteringEachSequence) {
   InProcessTransport transport(4);
   transport.PublishPolicy(snapshot);
   Actor actor(std::make_unique<testing::CueEnv>(worlds, length, 3), config, 42, 9, &transport);
-  std::atomic<bool> stop{false};
-  std::thread t([&] { actor.Run(stop); });
   std::vector<Fragment> fragments(3);
-  for (int i = 0; i < 3; ++i) {
-    while (!transport.Take(&fragments[i], std::chrono::milliseconds(100))) {
+  {
+    ActorThread running(&actor, &transport);
+    for (int i = 0; i < 3; ++i) {
+      while (!transport.Take(&fragments[i], std::chrono::milliseconds(100))) {
+      }
+      PublishVersion(&transport, *snapshot, i + 1);
     }
-    auto next = std::make_shared<PolicySnapshot>(*snapshot);
-    next->version = i + 1;
-    transport.PublishPolicy(next);
   }
-  stop = true;
-  transport.Close();
-  t.join();
 
   const int seq = 4, state = 2 * 6;
   reference.ResetState(worlds);
