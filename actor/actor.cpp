@@ -43,10 +43,12 @@ void Actor::Run(const std::atomic<bool>& stop) {
   if (!policy || !policy_.Load(*policy)) return;
   std::vector<float> episode_return(env.num_worlds(), 0.0f);
   uint64_t sequence = 0;
-  // Asynchronous: once this many fragments are out on one version, wait for the next. The
-  // learner takes about one fragment per actor per update, so any later one would reach it
-  // more than max_policy_lag versions late and be dropped; and an actor that goes on writing
-  // to a learner that has stopped taking holds up the learner's DDS shutdown.
+  // Asynchronous: once this many fragments are out on one version, wait for the next, for
+  // kStallWait at most. The learner takes about one fragment per actor per update, so any
+  // later one would reach it more than max_policy_lag versions late and be dropped; and an
+  // actor that goes on writing to a learner that has stopped taking holds up the learner's
+  // DDS shutdown. The time limit keeps a learner that is short of data (actors gone, parts
+  // dropped) supplied.
   const int64_t per_version = static_cast<int64_t>(config_.max_policy_lag()) + 1;
   int64_t on_version = 0;
   while (!stop.load()) {
@@ -57,15 +59,14 @@ void Actor::Run(const std::atomic<bool>& stop) {
       policy_.Load(*policy);
     } else if (on_version >= per_version) {
       ++waits_;
-      policy = transport_->WaitPolicy(policy->version + 1);
+      policy = transport_->WaitPolicy(policy->version + 1, kStallWait);
       if (!policy) return;
-      policy_.Load(*policy);
-    } else if (auto latest = transport_->LatestPolicy();
-               latest && latest->version != policy->version) {
-      policy = latest;
+      if (policy.get() != before) policy_.Load(*policy);
+      on_version = 0;  // a new version, a restarted learner's, or the time limit
+    } else if (auto latest = transport_->LatestPolicy(); latest && latest != policy) {
+      policy = latest;  // a new version, or a restarted learner's weights
       policy_.Load(*policy);
     }
-    // Any new snapshot, also a restarted learner's at the same version, starts a new count.
     if (policy.get() != before) on_version = 0;
     const int horizon = FragmentSteps(config_, agents, policy->fragment_samples);
     Fragment f;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 
@@ -33,7 +34,8 @@ class Actor {
   // Loops until `stop` is set or the transport closes: waits for a policy, then steps its
   // worlds and publishes one fragment of `time_horizon` steps after another. In synchronous
   // mode each fragment waits for the policy version after the previous fragment's; otherwise
-  // after max_policy_lag + 1 fragments on one version the actor waits for the next.
+  // after max_policy_lag + 1 fragments on one version the actor waits for the next, for
+  // kStallWait at most.
   // A recurrent policy's fragments hold a whole number of sequences (network.
   // sequence_length steps each) and the state that entered each sequence's first step.
   void Run(const std::atomic<bool>& stop);
@@ -42,6 +44,8 @@ class Actor {
   int64_t steps() const { return steps_; }
   int64_t policy_version() const { return policy_version_; }
   int64_t fragments() const { return fragments_; }
+  static constexpr std::chrono::milliseconds kStallWait{1000};
+
   // Times it began to wait for a new version after max_policy_lag + 1 fragments on one.
   int64_t waits() const { return waits_; }
   int envs() const { return env_->num_worlds(); }

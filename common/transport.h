@@ -58,6 +58,9 @@ struct ActorInfo {
   std::chrono::steady_clock::time_point last_seen;
 };
 
+// WaitPolicy's timeout for no time limit.
+inline constexpr std::chrono::milliseconds kWaitForever = std::chrono::milliseconds::max();
+
 class Transport {
  public:
   virtual ~Transport() = default;
@@ -65,8 +68,14 @@ class Transport {
   // transport is closed.
   virtual bool Publish(Fragment fragment) = 0;
   virtual std::shared_ptr<const PolicySnapshot> LatestPolicy() = 0;
-  // Waits until a policy with version >= `version` is published; null when closed.
-  virtual std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t version) = 0;
+  // Waits until a policy with version >= `version` is published (over DDS, also any weights
+  // of a restarted learner), or `timeout` has passed; then the newest policy, after a timeout
+  // perhaps older than `version` (or null, if there is none yet). Null when closed.
+  virtual std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t version,
+                                                           std::chrono::milliseconds timeout) = 0;
+  std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t version) {
+    return WaitPolicy(version, kWaitForever);
+  }
   // Learner side. False on timeout or when closed.
   virtual bool Take(Fragment* fragment, std::chrono::milliseconds timeout) = 0;
   virtual void PublishPolicy(std::shared_ptr<const PolicySnapshot> policy) = 0;
@@ -93,9 +102,15 @@ class InProcessTransport : public Transport {
     std::lock_guard lock(mu_);
     return policy_;
   }
-  std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t version) override {
+  using Transport::WaitPolicy;
+  std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t version,
+                                                   std::chrono::milliseconds timeout) override {
     std::unique_lock lock(mu_);
-    policy_changed_.wait(lock, [&] { return closed_ || (policy_ && policy_->version >= version); });
+    const auto ready = [&] { return closed_ || (policy_ && policy_->version >= version); };
+    if (timeout == kWaitForever)
+      policy_changed_.wait(lock, ready);
+    else
+      policy_changed_.wait_for(lock, timeout, ready);
     return closed_ ? nullptr : policy_;
   }
   bool Take(Fragment* fragment, std::chrono::milliseconds timeout) override {

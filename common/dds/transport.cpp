@@ -341,7 +341,7 @@ bool DdsActorTransport::PollWeights() {
                                              p->obs_mean = Copy(w.obs_mean);
                                              p->obs_inv_std = Copy(w.obs_inv_std);
                                              std::lock_guard lock(mu_);
-                                             if (policy_ && p->version < policy_->version)
+                                             if (policy_ && p->version <= policy_->version)
                                                restarted_ = true;
                                              policy_ = std::move(p);
                                              any = true;
@@ -353,10 +353,13 @@ bool DdsActorTransport::PollWeights() {
 std::shared_ptr<const PolicySnapshot> DdsActorTransport::LatestPolicy() {
   PollWeights();
   std::lock_guard lock(mu_);
+  restarted_ = false;
   return policy_;
 }
 
-std::shared_ptr<const PolicySnapshot> DdsActorTransport::WaitPolicy(int64_t version) {
+std::shared_ptr<const PolicySnapshot> DdsActorTransport::WaitPolicy(
+    int64_t version, std::chrono::milliseconds timeout) {
+  const auto start = Clock::now();
   while (!closed_) {
     PollWeights();
     {
@@ -366,7 +369,17 @@ std::shared_ptr<const PolicySnapshot> DdsActorTransport::WaitPolicy(int64_t vers
         return policy_;
       }
     }
-    weights_wait_.Wait(std::chrono::milliseconds(200));
+    auto wait = std::chrono::milliseconds(200);
+    if (timeout != kWaitForever) {
+      const auto left =
+          timeout - std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - start);
+      if (left <= std::chrono::milliseconds(0)) {
+        std::lock_guard lock(mu_);
+        return policy_;
+      }
+      wait = std::min(wait, left);
+    }
+    weights_wait_.Wait(wait);
   }
   return nullptr;
 }

@@ -50,7 +50,10 @@ class DdsLearnerTransport : public Transport {
 
   bool Publish(Fragment) override { return false; }
   std::shared_ptr<const PolicySnapshot> LatestPolicy() override { return nullptr; }
-  std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t) override { return nullptr; }
+  using Transport::WaitPolicy;
+  std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t, std::chrono::milliseconds) override {
+    return nullptr;
+  }
   // The next trajectory part of this run. Parts with another run id are dropped and counted
   // ("run-id"), as are parts that cannot be read ("malformed").
   bool Take(Fragment* fragment, std::chrono::milliseconds timeout) override;
@@ -95,8 +98,11 @@ class DdsActorTransport : public Transport {
   bool Write(const Fragment& fragment);
   std::shared_ptr<const PolicySnapshot> LatestPolicy() override;
   // Waits for a policy of at least `version`, or any new policy from a restarted learner
-  // (its versions may start lower); null once closed.
-  std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t version) override;
+  // (its versions may start lower, or where the last one stopped), at most `timeout`; null
+  // once closed.
+  using Transport::WaitPolicy;
+  std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t version,
+                                                   std::chrono::milliseconds timeout) override;
   bool Take(Fragment*, std::chrono::milliseconds) override { return false; }
   void PublishPolicy(std::shared_ptr<const PolicySnapshot>) override {}
   void Close() override;
@@ -119,7 +125,9 @@ class DdsActorTransport : public Transport {
   std::atomic<bool> closed_{false};
   std::mutex mu_;
   std::shared_ptr<const PolicySnapshot> policy_;
-  bool restarted_ = false;  // a weights version lower than the last: a new learner
+  // Weights not newer than the last ones: a new learner (one learner publishes each version
+  // once, in order). Cleared when a caller gets them.
+  bool restarted_ = false;
   uint64_t sequence_ = 0;
   size_t state_floats_ = 0;  // recurrent state per agent, from the RunSpec
 };

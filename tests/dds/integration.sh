@@ -130,6 +130,20 @@ kill_learner)
   kill -0 "$a1" && kill -0 "$a2" || fail "an actor died"
   [ "$(num "$work/run" incarnations)" -eq 2 ] || fail "the running actors did not come back"
   echo "resumed at update $n; now $(num "$work/run" updates) updates from the same 2 actors"
+  # Ctrl-C: the learner writes a checkpoint of its current version, and the resumed one
+  # publishes that same version again; the actors, which by then wait for the next version,
+  # must take it for a new learner's weights.
+  kill -INT "$learner_pid"
+  wait "$learner_pid" || fail "the learner exited with an error on SIGINT"
+  ckpt=$(ls "$work/run"/ckpt-*.pb | tail -n 1)
+  n=$(basename "$ckpt" .pb); n=$((10#${n#ckpt-}))
+  mv "$work/run.log" "$work/run-second.log"
+  learner "$work/run" --steps 100000000 --resume
+  wait_for 30 grep -q "resumed from" "$work/run.log" || fail "no resume after SIGINT"
+  wait_for 60 at_least "$work/run" updates $((n + 5)) || fail "no updates after SIGINT and resume"
+  kill -0 "$a1" && kill -0 "$a2" || fail "an actor died"
+  [ "$(num "$work/run" incarnations)" -eq 2 ] || fail "the running actors did not come back"
+  echo "stopped with SIGINT at update $n, resumed: now $(num "$work/run" updates) updates"
   ;;
 bad_input)
   # A hostile publisher on the run's partition: every bad sample counted and dropped, the
