@@ -1,6 +1,6 @@
 # Benchmarks (docs/benchmarks.md). Run them with ./swarm bench, or bench/run BUILD_DIR.
 add_executable(world_bench world_bench.cpp)
-target_link_libraries(world_bench PRIVATE swarm_world PkgConfig::BULLET)
+target_link_libraries(world_bench PRIVATE swarm_world PkgConfig::BULLET Eigen3::Eigen)  # bench/machine.h
 add_executable(learner_bench learner_bench.cpp)
 target_link_libraries(learner_bench PRIVATE swarm_learner_lib)
 # learner_bench times the GEMMs inside the real updates: every call of nn::Gemm and

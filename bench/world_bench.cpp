@@ -23,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/machine.h"
 #include "world/scenario.h"
 #include "world/scripted.h"
 #include "world/world.h"
@@ -30,24 +31,14 @@
 #ifndef SWARM_SOURCE_DIR
 #define SWARM_SOURCE_DIR "."
 #endif
-#ifndef SWARM_BENCH_FLAGS
-#define SWARM_BENCH_FLAGS "(unknown)"
-#endif
-#ifndef SWARM_BENCH_BUILD_TYPE
-#define SWARM_BENCH_BUILD_TYPE "(unknown)"
-#endif
-#ifndef SWARM_BENCH_COMPILER
-#define SWARM_BENCH_COMPILER "(unknown)"
-#endif
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using swarm::Vec3f;
-
-double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
+using swarm::bench::Clock;
+using swarm::bench::CpuInfo;
+using swarm::bench::LoadAverage;
+using swarm::bench::Seconds;
 
 constexpr double kFullBudget = 2.0;       // full step <= 2.0 x raw
 constexpr double kGeodesicBudget = 0.20;  // geodesic <= 20% of step time
@@ -118,26 +109,6 @@ Options Parse(int argc, char** argv) {
       Usage(("unknown option " + arg).c_str());
   }
   return o;
-}
-
-std::string CpuInfo(const char* key) {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind(key, 0) != 0) continue;
-    const size_t colon = line.find(':');
-    if (colon == std::string::npos) continue;
-    const size_t start = line.find_first_not_of(" \t", colon + 1);
-    return start == std::string::npos ? "" : line.substr(start);
-  }
-  return "(unknown)";
-}
-
-std::string LoadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
 }
 
 void PrintHeader(const Options& o) {
