@@ -22,8 +22,8 @@ Prints a replay as CSV on standard output: episode,step,agent,x,y,z,cluster.
   --every N     only every N-th step (default 1)
   --png OUT     instead, draw episode E (default 0) into OUT.png with gnuplot: top view
                 (x-y) and side view (x-z) of the agents' (coloured) and targets' (black)
-                paths over the static obstacles (grey), and the number of
-                communication-graph components per step
+                paths over the static obstacles (grey; a path breaks where its agent
+                respawns), and the number of communication-graph components per step
   --episode E   the episode to draw
   --help        this text
 )";
@@ -57,10 +57,25 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
   std::ofstream agents(dir / "agents.dat"), targets(dir / "targets.dat"), comps(dir / "comp.dat");
   const int n = ep.frames_size() > 0 ? ep.frames(0).agents_size() / 3 : 0;
   const int t = ep.frames_size() > 0 ? ep.frames(0).targets_size() / 3 : 0;
+  // A step longer than an agent can fly (three times max_speed x time_step) is a respawn:
+  // the path breaks there (one blank line) instead of drawing a line across the arena.
+  const swarm::Scenario& sc = replay.scenario();
+  const float jump = 3 * sc.agents().max_speed() * sc.physics().time_step();
   for (int a = 0; a < n; ++a) {
-    for (const auto& f : ep.frames())
+    for (int i = 0; i < ep.frames_size(); ++i) {
+      const auto& f = ep.frames(i);
+      if (i > 0) {
+        const auto& prev = ep.frames(i - 1);
+        float d2 = 0;
+        for (int k = 0; k < 3; ++k) {
+          const float d = f.agents(3 * a + k) - prev.agents(3 * a + k);
+          d2 += d * d;
+        }
+        if (d2 > jump * jump) agents << "\n";
+      }
       agents << f.agents(3 * a) << " " << f.agents(3 * a + 1) << " " << f.agents(3 * a + 2) << " "
              << a << "\n";
+    }
     agents << "\n\n";
   }
   for (int j = 0; j < t; ++j) {
