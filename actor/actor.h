@@ -23,6 +23,9 @@ int FragmentSteps(const TrainConfig& config, int agents, int64_t samples = 0);
 
 class Actor {
  public:
+  // The longest an asynchronous actor waits for a new version (see Run).
+  static constexpr std::chrono::milliseconds kStallWait{1000};
+
   // `incarnation` identifies this actor in its fragments; `seed` drives its worlds
   // (config.envs_per_actor() of the scenario) and its action noise.
   Actor(const Scenario& scenario, const TrainConfig& config, uint64_t incarnation, uint64_t seed,
@@ -44,8 +47,6 @@ class Actor {
   int64_t steps() const { return steps_; }
   int64_t policy_version() const { return policy_version_; }
   int64_t fragments() const { return fragments_; }
-  static constexpr std::chrono::milliseconds kStallWait{1000};
-
   // Times it began to wait for a new version after max_policy_lag + 1 fragments on one.
   int64_t waits() const { return waits_; }
   int envs() const { return env_->num_worlds(); }
