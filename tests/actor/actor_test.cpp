@@ -119,25 +119,29 @@ TEST(Actor, WaitsForANewVersionAfterMaxPolicyLagPlusOneFragments) {
   transport.PublishPolicy(snapshot);
   Actor actor(std::make_unique<testing::CueEnv>(4, 5, 3), config, 42, 9, &transport);
   ActorThread running(&actor, &transport);
-  auto third = std::chrono::steady_clock::now();
+  // The actor can begin its wait on version 1 only after version 1 is published: the
+  // lower bound for when its wait ends. (The test's Take of the third fragment may return
+  // after the wait began.)
+  auto published = std::chrono::steady_clock::now();
   for (int64_t version = 0; version < 2; ++version) {
     for (int i = 0; i < 3; ++i) {
       Fragment f;
       ASSERT_TRUE(transport.Take(&f, std::chrono::seconds(5))) << version << " " << i;
       EXPECT_EQ(f.policy_version, version);
     }
-    third = std::chrono::steady_clock::now();
     Fragment extra;
     EXPECT_FALSE(transport.Take(&extra, std::chrono::milliseconds(300)))
         << "a fourth fragment on version " << version;
     EXPECT_EQ(actor.waits(), version + 1);
-    if (version == 0) PublishVersion(&transport, *snapshot, 1);
+    if (version > 0) continue;
+    published = std::chrono::steady_clock::now();
+    PublishVersion(&transport, *snapshot, 1);
   }
   // No version 2: the actor goes on with version 1 once its wait has timed out.
   Fragment late;
   ASSERT_TRUE(transport.Take(&late, std::chrono::seconds(5)));
   EXPECT_EQ(late.policy_version, 1);
-  EXPECT_GE(std::chrono::steady_clock::now() - third, Actor::kStallWait);
+  EXPECT_GE(std::chrono::steady_clock::now() - published, Actor::kStallWait);
 }
 
 // Replays the fragments' observations through a policy with the same weights, resetting at
