@@ -32,6 +32,7 @@ find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CycloneDDS REQUIRED)
+find_package(spdlog REQUIRED)
 
 add_subdirectory(idl)
 add_subdirectory(common)

@@ -1,7 +1,7 @@
 // The DDS paths on their own, each side a process of its own (bench/dds_bench.sh runs them
 // against ddsperf and the whole system):
-//   dds_bench pub RUN BYTES SECONDS   Trajectory samples of BYTES through the actor transport
-//   dds_bench sub RUN SECONDS         takes them through the learner transport; prints the
+//   dds_bench pub RUN BYTES SECONDS   Trajectory samples of BYTES through the actor channel
+//   dds_bench sub RUN SECONDS         takes them through the learner channel; prints the
 //                                     rate ("samples/s N  MB/s M")
 //   dds_bench weights-pub RUN FLOATS N HZ   N policy versions of FLOATS weights; "send V T"
 //   dds_bench weights-sub RUN N             waits for each; "recv V T" (T: CLOCK_MONOTONIC ns,
@@ -15,7 +15,7 @@
 #include <string>
 #include <thread>
 
-#include "common/dds/transport.h"
+#include "common/dds/channel.h"
 
 namespace {
 
@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (mode == "pub" && argc == 5) {
-      swarm::DdsActorTransport t(argv[2], 12345);
+      swarm::DdsActorChannel t(argv[2], 12345);
       const swarm::Fragment f = FragmentOf(std::strtoull(argv[3], nullptr, 10));
       const auto end = Clock::now() + std::chrono::seconds(std::atoi(argv[4]));
       long long sent = 0;
@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (mode == "sub" && argc == 4) {
-      swarm::DdsLearnerTransport t(Spec(argv[2]));
+      swarm::DdsLearnerChannel t(Spec(argv[2]));
       swarm::Fragment f;
       // Start counting at the first sample, so discovery does not count.
       while (!t.Take(&f, std::chrono::seconds(30))) {
@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (mode == "weights-pub" && argc == 6) {
-      swarm::DdsLearnerTransport t(Spec(argv[2]));
+      swarm::DdsLearnerChannel t(Spec(argv[2]));
       const size_t floats = std::strtoull(argv[3], nullptr, 10);
       const int n = std::atoi(argv[4]);
       const double hz = std::atof(argv[5]);
@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (mode == "weights-sub" && argc == 4) {
-      swarm::DdsActorTransport t(argv[2], 777);
+      swarm::DdsActorChannel t(argv[2], 777);
       const int n = std::atoi(argv[3]);
       int64_t last = 0;
       while (last < n) {

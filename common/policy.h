@@ -13,12 +13,12 @@
 #include <optional>
 #include <span>
 
+#include "common/messages.h"
 #include "common/nn/lstm.h"
 #include "common/nn/mlp.h"
 #include "common/nn/parameters.h"
 #include "common/nn/tensor.h"
 #include "common/rng.h"
-#include "common/transport.h"
 #include "idl/train_config.pb.h"
 
 namespace swarm {

@@ -1,14 +1,13 @@
 #include "learner/checkpoint.h"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <vector>
+
+#include "common/atomic_file.h"
 
 namespace swarm {
 namespace {
@@ -45,20 +44,8 @@ std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state
   char name[64];
   std::snprintf(name, sizeof(name), "ckpt-%09lld.pb", static_cast<long long>(state.updates()));
   const std::string path = (std::filesystem::path(dir) / name).string();
-  const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw CheckpointError(tmp + ": cannot create the checkpoint file");
-  size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n <= 0) {
-      ::close(fd);
-      throw CheckpointError(tmp + ": write failed");
-    }
-    written += n;
-  }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) throw CheckpointError(tmp + ": fsync failed");
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw CheckpointError(path + ": rename failed");
+  const std::string error = WriteFileAtomically(path, bytes);
+  if (!error.empty()) throw CheckpointError(error);
   auto all = Checkpoints(dir);
   for (size_t i = 0; i + keep < all.size(); ++i) std::filesystem::remove(all[i]);
   return path;

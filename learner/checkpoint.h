@@ -1,4 +1,4 @@
-// Checkpoint files: written atomically (temporary file, fsync, rename), the last K kept,
+// Checkpoint files: written atomically (common/atomic_file.h), the last K kept,
 // and refused with a clear message when truncated, corrupt or not ours.
 #pragma once
 

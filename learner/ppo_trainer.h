@@ -12,11 +12,11 @@
 #include <memory>
 #include <vector>
 
+#include "common/messages.h"
 #include "common/nn/adam.h"
 #include "common/nn/mlp.h"
 #include "common/policy.h"
 #include "common/running_stats.h"
-#include "common/transport.h"
 #include "idl/checkpoint.pb.h"
 #include "idl/train_config.pb.h"
 #include "learner/trainer.h"

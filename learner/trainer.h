@@ -6,7 +6,7 @@
 #include <memory>
 #include <vector>
 
-#include "common/transport.h"
+#include "common/messages.h"
 #include "idl/checkpoint.pb.h"
 #include "idl/train_config.pb.h"
 
@@ -16,7 +16,8 @@ struct UpdateStats {
   float policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
   float explained_variance = 0, grad_norm = 0, learning_rate = 0;
   int64_t samples = 0;
-  int skipped_minibatches = 0;  // non-finite loss or gradient: the weights were kept
+  int skipped_minibatches = 0;             // non-finite loss or gradient: the weights were kept
+  float alpha = 0, rollback_fraction = 0;  // (placeholder until the trainers fill them)
 };
 
 class Trainer {

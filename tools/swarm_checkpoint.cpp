@@ -17,8 +17,9 @@ constexpr const char* kUsage =
 Reads a learner checkpoint (RUN_DIR/ckpt-*.pb), verifies its checksum and prints its run id,
 agent-steps, updates, policy version, episodes and the sizes it holds.
 
-  --weights   write the flattened weights as raw floats to standard output instead
-  --help      this text
+  --weights         write the flattened weights as raw floats to standard output instead
+  --log-level LEVEL trace, debug, info (default), warn, error or off
+  --help            this text
 )";
 
 }  // namespace
@@ -40,7 +41,7 @@ int main(int argc, char** argv) {
   try {
     st = swarm::ReadCheckpoint(path);
   } catch (const swarm::CheckpointError& e) {
-    std::fprintf(stderr, "swarm_checkpoint: %s\n", e.what());
+    spdlog::error("{}", e.what());
     return 1;
   }
   if (weights) {
@@ -51,9 +52,9 @@ int main(int argc, char** argv) {
   std::printf(
       "run %s\nsteps %lld\nupdates %lld\nversion %lld\nepisodes %lld\nobs_size %d\n"
       "act_size %d\nweights %d\noptimizer %d\nreplay_buffer_bytes %zu\nwall_seconds %.1f\n",
-      st.run_id().c_str(), static_cast<long long>(st.steps()),
-      static_cast<long long>(st.updates()), static_cast<long long>(st.policy_version()),
-      static_cast<long long>(st.episodes()), st.obs_size(), st.act_size(), st.weights_size(),
-      st.optimizer_size(), st.replay_buffer().size(), st.wall_seconds());
+      st.run_id().c_str(), static_cast<long long>(st.steps()), static_cast<long long>(st.updates()),
+      static_cast<long long>(st.policy_version()), static_cast<long long>(st.episodes()),
+      st.obs_size(), st.act_size(), st.weights_size(), st.optimizer_size(),
+      st.replay_buffer().size(), st.wall_seconds());
   return 0;
 }

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.h"
 #include "idl/replay.pb.h"
 
 namespace {
@@ -25,6 +26,7 @@ Prints a replay as CSV on standard output: episode,step,agent,x,y,z,cluster.
                 paths over the static obstacles (grey; a path breaks where its agent
                 respawns), and the number of communication-graph components per step
   --episode E   the episode to draw
+  --log-level L trace, debug, info (default), warn, error or off
   --help        this text
 )";
 
@@ -42,16 +44,10 @@ int Components(const swarm::ReplayFrame& f) {
   return count;
 }
 
-int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
-  if (episode < 0 || episode >= replay.episodes_size()) {
-    std::fprintf(stderr, "swarm_replay: no episode %d (the replay has %d)\n", episode,
-                 replay.episodes_size());
-    return 2;
-  }
-  const swarm::ReplayEpisode& ep = replay.episodes(episode);
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("swarm_replay_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+// Writes the episode's paths (agents.dat, targets.dat) and components per step (comp.dat)
+// into `dir`, as gnuplot data.
+void WriteData(const swarm::Replay& replay, const swarm::ReplayEpisode& ep,
+               const std::filesystem::path& dir) {
   // Paths: one gnuplot data block per agent and per target (blocks separated by two blank
   // lines).
   std::ofstream agents(dir / "agents.dat"), targets(dir / "targets.dat"), comps(dir / "comp.dat");
@@ -85,7 +81,14 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
     targets << "\n\n";
   }
   for (const auto& f : ep.frames()) comps << f.step() << " " << Components(f) << "\n";
-  agents.close(), targets.close(), comps.close();
+}
+
+// The gnuplot script that draws `dir`'s data into `png`.
+void WritePlot(const swarm::Replay& replay, int episode, const std::filesystem::path& dir,
+               const std::string& png) {
+  const swarm::ReplayEpisode& ep = replay.episodes(episode);
+  const int n = ep.frames_size() > 0 ? ep.frames(0).agents_size() / 3 : 0;
+  const int t = ep.frames_size() > 0 ? ep.frames(0).targets_size() / 3 : 0;
   const float arena = replay.scenario().arena_size();
   std::ofstream gp(dir / "plot.gp");
   gp << "set terminal pngcairo size 1800,620 font ',11' noenhanced\nset output '" << png << "'\n"
@@ -122,15 +125,26 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
   gp << "unset object\nset size noratio\nset title 'communication graph'\nset xlabel 'step'\n"
      << "set ylabel 'components'\nset autoscale\nset yrange [0:*]\nplot '"
      << (dir / "comp.dat").string() << "' w l lw 2 lc rgb '#206020'\nunset multiplot\n";
-  gp.close();
+}
+
+int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
+  if (episode < 0 || episode >= replay.episodes_size()) {
+    spdlog::error("no episode {} (the replay has {})", episode, replay.episodes_size());
+    return 2;
+  }
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("swarm_replay_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  WriteData(replay, replay.episodes(episode), dir);
+  WritePlot(replay, episode, dir, png);
   const std::string cmd = "gnuplot '" + (dir / "plot.gp").string() + "'";
   const int rc = std::system(cmd.c_str());
   std::filesystem::remove_all(dir);
   if (rc != 0) {
-    std::fprintf(stderr, "swarm_replay: gnuplot failed (is gnuplot-nox installed?)\n");
+    spdlog::error("gnuplot failed (is gnuplot-nox installed?)");
     return 1;
   }
-  std::fprintf(stderr, "swarm_replay: wrote %s\n", png.c_str());
+  spdlog::info("wrote {}", png);
   return 0;
 }
 }  // namespace
@@ -138,32 +152,26 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
 int main(int argc, char** argv) {
   std::string path, png;
   int every = 1, episode = 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--help" || arg == "-h") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else if (arg == "--every" && i + 1 < argc) {
-      every = std::max(1, std::atoi(argv[++i]));
-    } else if (arg == "--png" && i + 1 < argc) {
-      png = argv[++i];
-    } else if (arg == "--episode" && i + 1 < argc) {
-      episode = std::atoi(argv[++i]);
+  swarm::Args args(argc, argv, "swarm_replay", kUsage);
+  while (args.Next()) {
+    const std::string& arg = args.arg();
+    if (arg == "--every") {
+      every = std::max(1, static_cast<int>(args.Number()));
+    } else if (arg == "--png") {
+      png = args.Value();
+    } else if (arg == "--episode") {
+      episode = static_cast<int>(args.Number());
     } else if (!arg.empty() && arg[0] != '-' && path.empty()) {
       path = arg;
     } else {
-      std::fprintf(stderr, "swarm_replay: unexpected argument '%s'\n\n%s", arg.c_str(), kUsage);
-      return 2;
+      args.Usage("unexpected argument '" + arg + "'");
     }
   }
-  if (path.empty()) {
-    std::fprintf(stderr, "swarm_replay: no replay file given\n\n%s", kUsage);
-    return 2;
-  }
+  if (path.empty()) args.Usage("no replay file given");
   std::ifstream in(path, std::ios::binary);
   swarm::Replay replay;
   if (!in || !replay.ParseFromIstream(&in)) {
-    std::fprintf(stderr, "swarm_replay: %s: not a readable replay\n", path.c_str());
+    spdlog::error("{}: not a readable replay", path);
     return 1;
   }
   if (!png.empty()) return Draw(replay, episode, png);

@@ -1,15 +1,12 @@
 // swarm_sim: runs episodes of a scenario with a controller, prints progress, and writes
 // per-episode metrics (JSON) and optionally a replay (protobuf).
-#include <unistd.h>
-
 #include <chrono>
-#include <cstdio>
-#include <cstring>
-#include <fstream>
-#include <iostream>
+#include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "common/atomic_file.h"
 #include "common/cli.h"
 #include "common/policy.h"
 #include "idl/replay.pb.h"
@@ -37,14 +34,15 @@ Runs episodes of a scenario and reports how the swarm did.
                           seeded with S and resets it i times
   --metrics OUT.json      write one JSON object per episode, as a JSON array
   --replay OUT.pb         write a replay: geometry once per episode, then every step
-  --quiet                 no progress lines
+  --log-level LEVEL       trace, debug, info (default), warn, error or off
+  --quiet                 no progress lines (--log-level warn)
   --help                  this text
 )";
 
 struct Options {
   std::string scenario, controller = "scripted", distance, metrics, replay, policy;
   int episodes = 1;
-  bool has_seed = false, quiet = false;
+  bool has_seed = false;
   uint64_t seed = 0;
 };
 
@@ -71,7 +69,7 @@ Options Parse(int argc, char** argv) {
     } else if (arg == "--replay") {
       o.replay = args.Value();
     } else if (arg == "--quiet") {
-      o.quiet = true;
+      spdlog::set_level(spdlog::level::warn);
     } else {
       args.Usage("unknown option " + arg);
     }
@@ -115,129 +113,149 @@ void RecordFrame(const swarm::World& world, swarm::ReplayEpisode* ep) {
   for (int c : world.agent_cluster()) f->add_cluster(c);
 }
 
+// What a run plays: the scenario, and the policy of a checkpoint (null: scripted).
+struct Inputs {
+  swarm::Scenario scenario;
+  swarm::TrainConfig config;
+  std::shared_ptr<swarm::PolicySnapshot> snapshot;
+};
+
+std::optional<Inputs> Load(const Options& opt) {
+  Inputs in;
+  try {
+    if (!opt.policy.empty()) {
+      const swarm::CheckpointState st = swarm::ReadCheckpoint(opt.policy);
+      in.snapshot = swarm::PolicyFromCheckpoint(st);
+      if (!in.snapshot) {
+        spdlog::error("{}: the checkpoint's weights do not match its config", opt.policy);
+        return std::nullopt;
+      }
+      in.config = st.config();
+      in.scenario = st.scenario();
+    }
+    if (!opt.scenario.empty()) in.scenario = swarm::LoadScenario(opt.scenario);
+  } catch (const std::runtime_error& e) {  // ConfigError, CheckpointError
+    spdlog::error("{}", e.what());
+    return std::nullopt;
+  }
+  if (opt.distance == "geodesic") in.scenario.set_distance(swarm::GEODESIC);
+  if (opt.distance == "euclidean") in.scenario.set_distance(swarm::EUCLIDEAN);
+  if (opt.has_seed) in.scenario.set_seed(opt.seed);
+  return in;
+}
+
+// Plays the episodes; each one's metrics, and its frames into `replay` when not null.
+class Episodes {
+ public:
+  Episodes(const Options& opt, const Inputs& in, swarm::GaussianPolicy* policy,
+           swarm::Rng* policy_rng, swarm::World* world)
+      : opt_(opt), in_(in), policy_(policy), rng_(policy_rng), world_(*world) {}
+
+  std::vector<swarm::EpisodeResult> Run(swarm::Replay* replay) {
+    const int n = world_.num_agents();
+    actions_.resize(swarm::kActionSize * n), logp_.resize(n), rewards_.resize(n);
+    obs_.resize(static_cast<size_t>(n) * world_.obs_size());
+    std::vector<swarm::EpisodeResult> results;
+    for (int e = 0; e < opt_.episodes; ++e) {
+      if (e > 0) world_.Reset();
+      if (policy_ && policy_->recurrent()) policy_->ResetState(n);  // memory starts empty
+      swarm::ReplayEpisode* ep = replay ? replay->add_episodes() : nullptr;
+      if (ep != nullptr) {
+        ep->set_episode(e);
+        RecordGeometry(world_, ep);
+        RecordFrame(world_, ep);
+      }
+      results.push_back(Play(e, ep));
+      spdlog::info("{}", results.back().ToJson());
+    }
+    const double secs = Seconds();
+    spdlog::info("{} steps in {:.2f}s; geodesic fields: {} updates, {:.1f}% of the time",
+                 total_steps_, secs, world_.geodesic_updates(),
+                 100.0 * world_.geodesic_seconds() / std::max(secs, 1e-9));
+    return results;
+  }
+
+ private:
+  double Seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+  swarm::EpisodeResult Play(int e, swarm::ReplayEpisode* ep) {
+    const int n = world_.num_agents();
+    const int64_t all_steps = static_cast<int64_t>(opt_.episodes) * in_.scenario.episode_steps();
+    swarm::EpisodeMetrics metrics;
+    metrics.Begin(world_, e);
+    for (bool done = false; !done;) {
+      if (policy_) {
+        world_.Observe(obs_);
+        policy_->Act(obs_, n, rng_, true, actions_, logp_);
+      } else {
+        swarm::ScriptedActions(world_, actions_);
+      }
+      done = world_.Step(actions_, obs_, rewards_);
+      metrics.Record(world_);
+      if (ep != nullptr) RecordFrame(world_, ep);
+      if (++total_steps_ % 300 == 0 || done) {
+        const double rate = total_steps_ / std::max(Seconds(), 1e-9);
+        spdlog::info(
+            "episode {}/{}  step {}/{}  {:.0f} steps/s ({:.0f} agent-steps/s)  surround {:.2f}  "
+            "components {}  ETA {:.0f}s",
+            e + 1, opt_.episodes, world_.step(), in_.scenario.episode_steps(), rate, rate * n,
+            swarm::SurroundFraction(world_), world_.num_components(),
+            (all_steps - total_steps_) / std::max(rate, 1e-9));
+      }
+    }
+    return metrics.Finish(world_);
+  }
+
+  const Options& opt_;
+  const Inputs& in_;
+  swarm::GaussianPolicy* policy_;
+  swarm::Rng* rng_;
+  swarm::World& world_;
+  std::vector<float> actions_, logp_, obs_, rewards_;
+  int64_t total_steps_ = 0;
+  const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+bool Save(const std::string& path, const std::string& bytes) {
+  const std::string error = swarm::WriteFileAtomically(path, bytes);
+  if (!error.empty()) spdlog::error("{}", error);
+  return error.empty();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const Options opt = Parse(argc, argv);
-  swarm::Scenario scenario;
-  std::shared_ptr<swarm::PolicySnapshot> snapshot;
-  swarm::TrainConfig train_config;
-  try {
-    if (!opt.policy.empty()) {
-      const swarm::CheckpointState st = swarm::ReadCheckpoint(opt.policy);
-      snapshot = swarm::PolicyFromCheckpoint(st);
-      if (!snapshot) {
-        std::fprintf(stderr, "swarm_sim: %s: the checkpoint's weights do not match its config\n",
-                     opt.policy.c_str());
-        return 1;
-      }
-      train_config = st.config();
-      scenario = st.scenario();
-    }
-    if (!opt.scenario.empty()) scenario = swarm::LoadScenario(opt.scenario);
-  } catch (const swarm::ConfigError& e) {
-    std::fprintf(stderr, "swarm_sim: %s\n", e.what());
-    return 1;
-  } catch (const swarm::CheckpointError& e) {
-    std::fprintf(stderr, "swarm_sim: %s\n", e.what());
-    return 1;
-  }
-  if (opt.distance == "geodesic") scenario.set_distance(swarm::GEODESIC);
-  if (opt.distance == "euclidean") scenario.set_distance(swarm::EUCLIDEAN);
-  if (opt.has_seed) scenario.set_seed(opt.seed);
-
-  swarm::World world(scenario, scenario.seed());
-  const int n = world.num_agents();
+  const std::optional<Inputs> in = Load(opt);
+  if (!in) return 1;
+  swarm::World world(in->scenario, in->scenario.seed());
   std::unique_ptr<swarm::GaussianPolicy> policy;
-  swarm::Rng policy_rng(scenario.seed());
-  if (snapshot) {
-    policy = std::make_unique<swarm::GaussianPolicy>(world.obs_size(), 3, train_config.network(),
-                                                     &policy_rng,
-                                                     train_config.algorithm() == swarm::SAC);
-    if (!policy->Load(*snapshot)) {
-      std::fprintf(stderr, "swarm_sim: %s: the policy expects other observations than %s gives\n",
-                   opt.policy.c_str(), scenario.name().c_str());
+  swarm::Rng policy_rng(in->scenario.seed());
+  if (in->snapshot) {
+    policy = std::make_unique<swarm::GaussianPolicy>(world.obs_size(), swarm::kActionSize,
+                                                     in->config.network(), &policy_rng,
+                                                     in->config.algorithm() == swarm::SAC);
+    if (!policy->Load(*in->snapshot)) {
+      spdlog::error("{}: the policy expects other observations than {} gives", opt.policy,
+                    in->scenario.name());
       return 1;
     }
   }
-  std::vector<float> logp(n);
-  std::vector<float> actions(3 * n), obs(static_cast<size_t>(n) * world.obs_size()), rewards(n);
   swarm::Replay replay;
-  if (!opt.replay.empty()) *replay.mutable_scenario() = scenario;
-  std::vector<swarm::EpisodeResult> results;
-  // On a terminal the progress line rewrites itself; in a log each report is a line.
-  const bool tty = isatty(2);
-  const char* end_line = tty ? "   " : "\n";
-  const auto start = std::chrono::steady_clock::now();
-  int64_t total_steps = 0;
-  const int64_t all_steps = static_cast<int64_t>(opt.episodes) * scenario.episode_steps();
-  for (int e = 0; e < opt.episodes; ++e) {
-    if (e > 0) world.Reset();
-    if (policy && policy->recurrent()) policy->ResetState(n);  // memory starts empty
-    swarm::ReplayEpisode* ep = nullptr;
-    if (!opt.replay.empty()) {
-      ep = replay.add_episodes();
-      ep->set_episode(e);
-      RecordGeometry(world, ep);
-      RecordFrame(world, ep);
-    }
-    swarm::EpisodeMetrics metrics;
-    metrics.Begin(world, e);
-    bool done = false;
-    while (!done) {
-      if (policy) {
-        world.Observe(obs);
-        policy->Act(obs, n, &policy_rng, true, actions, logp);
-      } else {
-        swarm::ScriptedActions(world, actions);
-      }
-      done = world.Step(actions, obs, rewards);
-      metrics.Record(world);
-      if (ep != nullptr) RecordFrame(world, ep);
-      ++total_steps;
-      if (!opt.quiet && (total_steps % 300 == 0 || done)) {
-        const double secs =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        const double rate = total_steps / std::max(secs, 1e-9);
-        std::fprintf(stderr,
-                     "%sepisode %d/%d  step %d/%d  %.0f steps/s (%.0f agent-steps/s)  "
-                     "surround %.2f  components %d  ETA %.0fs%s",
-                     tty ? "\r" : "", e + 1, opt.episodes, world.step(), scenario.episode_steps(),
-                     rate, rate * n, swarm::SurroundFraction(world), world.num_components(),
-                     (all_steps - total_steps) / std::max(rate, 1e-9), end_line);
-      }
-    }
-    results.push_back(metrics.Finish(world));
-    if (!opt.quiet)
-      std::fprintf(stderr, "%s%s\n", tty ? "\n" : "", results.back().ToJson().c_str());
-  }
-  if (!opt.quiet) {
-    const double secs =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::fprintf(stderr, "%lld steps in %.2fs; geodesic fields: %lld updates, %.1f%% of the time\n",
-                 static_cast<long long>(total_steps), secs,
-                 static_cast<long long>(world.geodesic_updates()),
-                 100.0 * world.geodesic_seconds() / std::max(secs, 1e-9));
-  }
+  if (!opt.replay.empty()) *replay.mutable_scenario() = in->scenario;
+  const std::vector<swarm::EpisodeResult> results =
+      Episodes(opt, *in, policy.get(), &policy_rng, &world)
+          .Run(opt.replay.empty() ? nullptr : &replay);
   if (!opt.metrics.empty()) {
-    std::ofstream out(opt.metrics + ".tmp");
+    std::ostringstream out;
     out << "[\n";
     for (size_t i = 0; i < results.size(); ++i)
       out << "  " << results[i].ToJson() << (i + 1 < results.size() ? ",\n" : "\n");
     out << "]\n";
-    out.close();
-    if (!out || std::rename((opt.metrics + ".tmp").c_str(), opt.metrics.c_str()) != 0) {
-      std::fprintf(stderr, "swarm_sim: cannot write %s\n", opt.metrics.c_str());
-      return 1;
-    }
+    if (!Save(opt.metrics, out.str())) return 1;
   }
-  if (!opt.replay.empty()) {
-    std::ofstream out(opt.replay + ".tmp", std::ios::binary);
-    if (!replay.SerializeToOstream(&out) || (out.close(), !out) ||
-        std::rename((opt.replay + ".tmp").c_str(), opt.replay.c_str()) != 0) {
-      std::fprintf(stderr, "swarm_sim: cannot write %s\n", opt.replay.c_str());
-      return 1;
-    }
-  }
+  if (!opt.replay.empty() && !Save(opt.replay, replay.SerializeAsString())) return 1;
   return 0;
 }

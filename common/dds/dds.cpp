@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include "common/allocator.h"
+#include "common/log.h"
 
 namespace swarm::dds {
 
@@ -32,8 +33,12 @@ Entity& Entity::operator=(Entity&& other) noexcept {
 
 void Entity::Reset() {
   // Deleting a parent deletes its children: a child whose parent went first is already gone,
-  // which dds_delete reports as an error that needs no handling here.
-  if (handle_ > 0) dds_delete(handle_);
+  // which dds_delete reports as a bad or deleted handle; anything else is worth a warning.
+  if (handle_ > 0) {
+    const dds_return_t rc = dds_delete(handle_);
+    if (rc < 0 && rc != DDS_RETCODE_BAD_PARAMETER && rc != DDS_RETCODE_ALREADY_DELETED)
+      spdlog::warn("dds_delete of entity {}: {}", handle_, dds_strretcode(rc));
+  }
   handle_ = 0;
 }
 
@@ -145,12 +150,6 @@ Endpoint MakeReader(const Participant& p, const dds_topic_descriptor_t* type, co
 int MatchedReaders(dds_entity_t writer) {
   dds_publication_matched_status_t st;
   Check(dds_get_publication_matched_status(writer, &st), "dds_get_publication_matched_status");
-  return static_cast<int>(st.current_count);
-}
-
-int MatchedWriters(dds_entity_t reader) {
-  dds_subscription_matched_status_t st;
-  Check(dds_get_subscription_matched_status(reader, &st), "dds_get_subscription_matched_status");
   return static_cast<int>(st.current_count);
 }
 

@@ -91,9 +91,8 @@ Endpoint MakeWriter(const Participant& p, const dds_topic_descriptor_t* type, co
 Endpoint MakeReader(const Participant& p, const dds_topic_descriptor_t* type, const char* name,
                     const std::string& partition, TopicQos kind, int depth = 0);
 
-// Matched readers of a writer / writers of a reader.
+// Matched readers of a writer.
 int MatchedReaders(dds_entity_t writer);
-int MatchedWriters(dds_entity_t reader);
 
 // Waits until `reader` has data (or `guard` is triggered, or the timeout passes). True when
 // data may be there.

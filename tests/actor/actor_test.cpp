@@ -7,6 +7,7 @@
 #include <atomic>
 #include <thread>
 
+#include "common/in_process_channel.h"
 #include "tests/common/cue_env.h"
 
 namespace swarm {
@@ -35,27 +36,26 @@ std::shared_ptr<PolicySnapshot> FlatSnapshot(const TrainConfig& config) {
 }
 
 // Publishes a copy of `snapshot` as `version`.
-void PublishVersion(InProcessTransport* transport, const PolicySnapshot& snapshot,
-                    int64_t version) {
+void PublishVersion(InProcessChannel* channel, const PolicySnapshot& snapshot, int64_t version) {
   auto next = std::make_shared<PolicySnapshot>(snapshot);
   next->version = version;
-  transport->PublishPolicy(next);
+  channel->PublishPolicy(next);
 }
 
-// Runs `actor` on a thread of its own until destroyed, which closes the transport.
+// Runs `actor` on a thread of its own until destroyed, which closes the channel.
 class ActorThread {
  public:
-  ActorThread(Actor* actor, InProcessTransport* transport)
-      : transport_(transport), thread_([this, actor] { actor->Run(stop_); }) {}
+  ActorThread(Actor* actor, InProcessChannel* channel)
+      : channel_(channel), thread_([this, actor] { actor->Run(stop_); }) {}
   ~ActorThread() {
     stop_ = true;
-    transport_->Close();
+    channel_->Close();
     thread_.join();
   }
 
  private:
   std::atomic<bool> stop_{false};
-  InProcessTransport* transport_;
+  InProcessChannel* channel_;
   std::thread thread_;
 };
 
@@ -80,20 +80,20 @@ TEST(Actor, FragmentsFollowTheLearnersShare) {
   config.set_buffer_size(600);
   const auto snapshot = FlatSnapshot(config);
   snapshot->fragment_samples = 100;  // a buffer of 600 shared by 6 actors
-  InProcessTransport transport(1);
-  transport.PublishPolicy(snapshot);
-  Actor actor(std::make_unique<testing::CueEnv>(4, 5, 3), config, 42, 9, &transport);
-  ActorThread running(&actor, &transport);
+  InProcessChannel channel(1);
+  channel.PublishPolicy(snapshot);
+  Actor actor(std::make_unique<testing::CueEnv>(4, 5, 3), config, 42, 9, &channel);
+  ActorThread running(&actor, &channel);
   auto take = [&] {
     Fragment f;
-    while (!transport.Take(&f, std::chrono::milliseconds(100))) {
+    while (!channel.Take(&f, std::chrono::milliseconds(100))) {
     }
     return f;
   };
   EXPECT_EQ(take().steps, 25);  // 100 agent-steps of 4 agents
   PolicySnapshot next = *snapshot;
   next.fragment_samples = 0;  // one actor: the whole buffer, 150 steps, at most the horizon
-  PublishVersion(&transport, next, 1);
+  PublishVersion(&channel, next, 1);
   // Fragments the actor began before it saw version 1 (at most the queued one and the one
   // it was making) keep the old share; the first of version 1 has the new one.
   Fragment f = take();
@@ -115,10 +115,10 @@ TEST(Actor, WaitsForANewVersionAfterMaxPolicyLagPlusOneFragments) {
   config.set_buffer_size(16);  // 4 steps of 4 agents
   config.set_max_policy_lag(2);
   const auto snapshot = FlatSnapshot(config);
-  InProcessTransport transport(16);  // room for more than the actor may send
-  transport.PublishPolicy(snapshot);
-  Actor actor(std::make_unique<testing::CueEnv>(4, 5, 3), config, 42, 9, &transport);
-  ActorThread running(&actor, &transport);
+  InProcessChannel channel(16);  // room for more than the actor may send
+  channel.PublishPolicy(snapshot);
+  Actor actor(std::make_unique<testing::CueEnv>(4, 5, 3), config, 42, 9, &channel);
+  ActorThread running(&actor, &channel);
   // The actor can begin its wait on version 1 only after version 1 is published: the
   // lower bound for when its wait ends. (The test's Take of the third fragment may return
   // after the wait began.)
@@ -126,20 +126,20 @@ TEST(Actor, WaitsForANewVersionAfterMaxPolicyLagPlusOneFragments) {
   for (int64_t version = 0; version < 2; ++version) {
     for (int i = 0; i < 3; ++i) {
       Fragment f;
-      ASSERT_TRUE(transport.Take(&f, std::chrono::seconds(5))) << version << " " << i;
+      ASSERT_TRUE(channel.Take(&f, std::chrono::seconds(5))) << version << " " << i;
       EXPECT_EQ(f.policy_version, version);
     }
     Fragment extra;
-    EXPECT_FALSE(transport.Take(&extra, std::chrono::milliseconds(300)))
+    EXPECT_FALSE(channel.Take(&extra, std::chrono::milliseconds(300)))
         << "a fourth fragment on version " << version;
     EXPECT_EQ(actor.waits(), version + 1);
     if (version > 0) continue;
     published = std::chrono::steady_clock::now();
-    PublishVersion(&transport, *snapshot, 1);
+    PublishVersion(&channel, *snapshot, 1);
   }
   // No version 2: the actor goes on with version 1 once its wait has timed out.
   Fragment late;
-  ASSERT_TRUE(transport.Take(&late, std::chrono::seconds(5)));
+  ASSERT_TRUE(channel.Take(&late, std::chrono::seconds(5)));
   EXPECT_EQ(late.policy_version, 1);
   EXPECT_GE(std::chrono::steady_clock::now() - published, Actor::kStallWait);
 }
@@ -158,16 +158,16 @@ TEST(Actor, RecurrentFragmentsCarryTheStateEnteringEachSequence) {
   for (float& w : snapshot->weights) w = static_cast<float>(0.5 * init.Normal());
   ASSERT_TRUE(reference.Load(*snapshot));
 
-  InProcessTransport transport(4);
-  transport.PublishPolicy(snapshot);
-  Actor actor(std::make_unique<testing::CueEnv>(worlds, length, 3), config, 42, 9, &transport);
+  InProcessChannel channel(4);
+  channel.PublishPolicy(snapshot);
+  Actor actor(std::make_unique<testing::CueEnv>(worlds, length, 3), config, 42, 9, &channel);
   std::vector<Fragment> fragments(3);
   {
-    ActorThread running(&actor, &transport);
+    ActorThread running(&actor, &channel);
     for (int i = 0; i < 3; ++i) {
-      while (!transport.Take(&fragments[i], std::chrono::milliseconds(100))) {
+      while (!channel.Take(&fragments[i], std::chrono::milliseconds(100))) {
       }
-      PublishVersion(&transport, *snapshot, i + 1);
+      PublishVersion(&channel, *snapshot, i + 1);
     }
   }
 

@@ -2,7 +2,7 @@
 # one case per ctest test, with the learner, actors and the hostile publisher it builds.
 add_executable(bad_publisher bad_publisher.cpp)
 target_link_libraries(bad_publisher PRIVATE swarm_dds)
-swarm_test(dds_transport_test transport_test.cpp swarm_dds)
+swarm_test(dds_channel_test channel_test.cpp swarm_dds)
 foreach(case train kill_actor late_actor kill_learner bad_input partitions netns)
   add_test(NAME Dds.${case}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration.sh ${case} ${PROJECT_BINARY_DIR}

@@ -12,8 +12,8 @@
 #include <thread>
 #include <vector>
 
+#include "common/dds/channel.h"
 #include "common/dds/dds.h"
-#include "common/dds/transport.h"
 #include "idl/swarm.h"
 
 namespace {
@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
   swarm::RunSpec spec;
   {
     std::atomic<bool> stop{false};
-    swarm::DdsActorTransport reader(run, 0x1000);
+    swarm::DdsActorChannel reader(run, 0x1000);
     std::thread timeout([&] {  // 10 s at most
       for (int i = 0; i < 200 && !stop; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -152,15 +152,20 @@ bad_input)
   actor a1
   wait_for 60 at_least "$work/run" updates 3 || fail "no updates"
   declare -A before
-  for why in non-finite sizes run-id policy-lag range; do before[$why]=$(num "$work/run" "$why"); done
+  # One sample of each kind, each counted under its own reason: NaN, short obs, a foreign
+  # run id, a stale version, 64 x the steps, an action of 1e9.
+  reasons="non-finite obs-length run-id policy-lag step-count action-range"
+  for why in $reasons; do before[$why]=$(num "$work/run" "$why"); done
   "$build/tests/dds/bad_publisher" "$run" 16 > "$work/bad.log" 2>&1 || fail "bad_publisher failed"
   u=$(num "$work/run" updates)
   wait_for 20 at_least "$work/run" updates $((u + 3)) || fail "training stopped"
-  # One sample of each kind, two of wrong sizes (short obs, 64 x the steps).
-  for why in non-finite sizes run-id policy-lag range; do
+  for why in $reasons; do
     want=$((before[$why] + 1))
-    [ "$why" = sizes ] && want=$((before[$why] + 2))
     [ "$(num "$work/run" "$why")" -ge "$want" ] || fail "$why: $(num "$work/run" "$why") counted, want $want"
+  done
+  # Each bad kind is also a warning in the learner's log, naming its reason.
+  for why in non-finite obs-length step-count action-range; do
+    grep -q "\[warning\] rejected a fragment .*: $why" "$work/run.log" || fail "no warning for $why"
   done
   grep -q '"weights_finite": true' "$work/run/status.json" || fail "weights not finite"
   sed -n 's/.*"rejected": \(.*\)}/\1/p' "$work/run/status.json"

@@ -14,7 +14,7 @@
 #include "learner/config.h"
 #include "learner/trainer.h"
 #include "tests/common/cue_env.h"
-#include "tools/local_run.h"
+#include "tests/learner/train_local.h"
 #include "world/metrics.h"
 #include "world/scenario.h"
 #include "world/world.h"
@@ -47,7 +47,7 @@ double RandomPolicyReturn(const Scenario& s, int episodes) {
   return total / episodes;
 }
 
-double LastMcr(const LocalRunResult& r, int last) {
+double LastMcr(const LearnerResult& r, int last) {
   double sum = 0;
   int count = 0;
   for (int i = static_cast<int>(r.mcr.size()) - 1; i >= 0 && count < last; --i)
@@ -55,7 +55,7 @@ double LastMcr(const LocalRunResult& r, int last) {
   return count ? sum / count : std::nan("");
 }
 
-LocalRunResult Train(const std::string& config_file, int64_t steps) {
+LearnerResult Train(const std::string& config_file, int64_t steps) {
   TrainConfig c = LoadTrainConfig(std::string(SWARM_SOURCE_DIR) + "/configs/" + config_file);
   c.set_envs_per_actor(4);
   c.set_buffer_size(6 * 4 * 2 * 64);  // 2 actors x 4 worlds x 6 agents x 64 steps
@@ -65,11 +65,10 @@ LocalRunResult Train(const std::string& config_file, int64_t steps) {
   c.set_synchronous(true);  // reproducible: the same data and updates on every run
   c.mutable_ppo()->set_epochs(4);
   c.mutable_ppo()->set_lambda(0.95f);
-  LocalRunOptions o;
+  testing::LocalRun o;
   o.actors = 2;
   o.steps = steps;
-  o.quiet = true;
-  return TrainLocal(c, Small(), o);
+  return testing::TrainLocal(c, Small(), o);
 }
 
 // Synchronous runs are reproducible. Measured (docs/results.md): random 254.2; after 1.5M
@@ -86,7 +85,7 @@ constexpr double kCueSacFeedForwardBar = 2.5, kCueSacLstmBar = 11.0;
 // Trains with `config_file` and checks the last MCR against a random policy's.
 void ExpectBeatsRandom(const char* name, const std::string& config_file) {
   const double random = RandomPolicyReturn(Small(), 10);
-  const LocalRunResult r = Train(config_file, 1500000);
+  const LearnerResult r = Train(config_file, 1500000);
   ASSERT_TRUE(r.ok) << r.error;
   const double learned = LastMcr(r, 5);
   std::printf("%s: random %.1f, learned %.1f after %lld steps\n", name, random, learned,
@@ -111,12 +110,11 @@ TEST(Learning, PpoFastSurroundsOnExp1aIn2MSteps) {
   const auto dir =
       std::filesystem::temp_directory_path() / ("swarm_learning_exp1a_" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
-  LocalRunOptions o;
+  testing::LocalRun o;
   o.actors = 2;
   o.steps = 2000000;
-  o.quiet = true;
   o.run_dir = dir.string();
-  const LocalRunResult r = TrainLocal(c, s, o);
+  const LearnerResult r = testing::TrainLocal(c, s, o);
   ASSERT_TRUE(r.ok) << r.error;
   const CheckpointState st = ReadCheckpoint(r.checkpoint);
   std::filesystem::remove_all(dir);
@@ -158,11 +156,10 @@ TEST(Learning, SacBeatsRandom) {
   c.set_learning_rate(0.001f);
   c.set_schedule(CONSTANT);
   c.set_synchronous(true);
-  LocalRunOptions o;
+  testing::LocalRun o;
   o.actors = 2;
   o.steps = 400000;
-  o.quiet = true;
-  const LocalRunResult r = TrainLocal(c, Small(), o);
+  const LearnerResult r = testing::TrainLocal(c, Small(), o);
   ASSERT_TRUE(r.ok) << r.error;
   const double learned = LastMcr(r, 5);
   std::printf("SAC: random %.1f, learned %.1f after %lld steps\n", random, learned,
@@ -175,7 +172,7 @@ TEST(Learning, SacBeatsRandom) {
 // sequences in four start after the cue and learn only through the initial state the actor
 // stored. Measured (synchronous, reproducible): LSTM 15.65 of 16; the same with zero
 // initial states in training 9.42; feed-forward 0.77 (it cannot pass about 1).
-LocalRunResult TrainCue(bool lstm) {
+LearnerResult TrainCue(bool lstm) {
   TrainConfig c = LoadTrainConfig(std::string(SWARM_SOURCE_DIR) + "/configs/ppo.pbtxt");
   c.mutable_network()->clear_hidden();
   c.mutable_network()->add_hidden(32);
@@ -191,16 +188,15 @@ LocalRunResult TrainCue(bool lstm) {
   c.set_learning_rate(0.003f);
   c.set_synchronous(true);
   c.mutable_ppo()->set_epochs(4);
-  LocalRunOptions o;
+  testing::LocalRun o;
   o.actors = 2;
   o.steps = kCueSteps;
-  o.quiet = true;
   o.make_env = [](uint64_t seed) { return std::make_unique<testing::CueEnv>(16, 16, seed); };
-  return TrainLocal(c, Small(), o);
+  return testing::TrainLocal(c, Small(), o);
 }
 
 TEST(Learning, LstmRemembersWhatFeedForwardCannot) {
-  const LocalRunResult ff = TrainCue(false), rnn = TrainCue(true);
+  const LearnerResult ff = TrainCue(false), rnn = TrainCue(true);
   ASSERT_TRUE(ff.ok) << ff.error;
   ASSERT_TRUE(rnn.ok) << rnn.error;
   const double ff_mcr = LastMcr(ff, 5), rnn_mcr = LastMcr(rnn, 5);
@@ -220,7 +216,7 @@ TEST(Learning, LstmRemembersWhatFeedForwardCannot) {
 // learning rate at 0.0008 or 0.0012, batch 128, half the warm-up, or 24 agent-steps per
 // gradient step); the same with zero initial states in training 2.37 (2.4-6.1 over those
 // variations); feed-forward 0.99 (0.71-1.30). About 4 s each.
-LocalRunResult TrainCueSac(bool lstm) {
+LearnerResult TrainCueSac(bool lstm) {
   TrainConfig c = LoadTrainConfig(std::string(SWARM_SOURCE_DIR) + "/configs/" +
                                   (lstm ? "csac.pbtxt" : "sac.pbtxt"));
   c.mutable_network()->clear_hidden();
@@ -241,16 +237,15 @@ LocalRunResult TrainCueSac(bool lstm) {
   c.mutable_sac()->set_updates_per_step(1);
   c.mutable_sac()->set_buffer_init_steps(2048);
   c.mutable_sac()->set_save_replay_buffer(false);
-  LocalRunOptions o;
+  testing::LocalRun o;
   o.actors = 2;
   o.steps = kCueSacSteps;
-  o.quiet = true;
   o.make_env = [](uint64_t seed) { return std::make_unique<testing::CueEnv>(16, 16, seed); };
-  return TrainLocal(c, Small(), o);
+  return testing::TrainLocal(c, Small(), o);
 }
 
 TEST(Learning, RecurrentSacRemembersWhatFeedForwardSacCannot) {
-  const LocalRunResult ff = TrainCueSac(false), rnn = TrainCueSac(true);
+  const LearnerResult ff = TrainCueSac(false), rnn = TrainCueSac(true);
   ASSERT_TRUE(ff.ok) << ff.error;
   ASSERT_TRUE(rnn.ok) << rnn.error;
   const double ff_mcr = LastMcr(ff, 5), rnn_mcr = LastMcr(rnn, 5);

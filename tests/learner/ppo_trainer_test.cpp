@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "actor/actor.h"
+#include "common/in_process_channel.h"
 #include "learner/checkpoint.h"
 #include "learner/trainer.h"
 #include "world/scenario.h"
@@ -40,24 +41,24 @@ TrainConfig SmallConfig(Algorithm algorithm) {
 
 // Fragments recorded from an actor stepping a real world with the trainer's policy.
 std::vector<Fragment> Record(const TrainConfig& config, int count) {
-  InProcessTransport transport(count + 2);
+  InProcessChannel channel(count + 2);
   const std::unique_ptr<Trainer> trainer = MakeTrainer(config, ObservationSize(Small()), 3, 9);
-  transport.PublishPolicy(trainer->Snapshot());
-  Actor actor(Small(), config, 77, 5, &transport);
+  channel.PublishPolicy(trainer->Snapshot());
+  Actor actor(Small(), config, 77, 5, &channel);
   std::atomic<bool> stop{false};
   std::vector<Fragment> out;
   std::thread t([&] { actor.Run(stop); });
   for (int i = 0; i < count; ++i) {
     Fragment f;
-    while (!transport.Take(&f, std::chrono::milliseconds(100))) {
+    while (!channel.Take(&f, std::chrono::milliseconds(100))) {
     }
     out.push_back(std::move(f));
     auto next = trainer->Snapshot();
     next->version = i + 1;  // release the synchronous actor for the next fragment
-    transport.PublishPolicy(next);
+    channel.PublishPolicy(next);
   }
   stop = true;
-  transport.Close();
+  channel.Close();
   t.join();
   return out;
 }

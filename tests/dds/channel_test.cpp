@@ -1,7 +1,7 @@
-// The DDS transport in one process over the built-in loopback configuration: fragments cut
+// The DDS channel in one process over the built-in loopback configuration: fragments cut
 // into parts and put together again, RunSpec, weights and trajectories across, and runs in
 // other partitions unseen.
-#include "common/dds/transport.h"
+#include "common/dds/channel.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -94,10 +94,10 @@ RunSpec Spec(const std::string& run) {
   return s;
 }
 
-TEST(DdsTransport, RunSpecWeightsAndTrajectoriesCross) {
+TEST(DdsChannel, RunSpecWeightsAndTrajectoriesCross) {
   unsetenv("CYCLONEDDS_URI");
   const std::string run = "transport-test-" + std::to_string(::getpid());
-  DdsLearnerTransport learner(Spec(run));
+  DdsLearnerChannel learner(Spec(run));
   EXPECT_TRUE(learner.loopback_default());
   auto policy = std::make_shared<PolicySnapshot>();
   policy->version = 3;
@@ -107,7 +107,7 @@ TEST(DdsTransport, RunSpecWeightsAndTrajectoriesCross) {
   policy->fragment_samples = 777;
   learner.PublishPolicy(policy);
   // The actor starts after both were published: transient-local gives it the latest.
-  DdsActorTransport actor(run, 4242);
+  DdsActorChannel actor(run, 4242);
   std::atomic<bool> stop{false};
   RunSpec got;
   ASSERT_TRUE(actor.WaitRunSpec(&got, stop));
@@ -119,7 +119,7 @@ TEST(DdsTransport, RunSpecWeightsAndTrajectoriesCross) {
   EXPECT_EQ(w->weights, policy->weights);
   EXPECT_EQ(w->obs_inv_std, policy->obs_inv_std);
   EXPECT_EQ(w->fragment_samples, 777);
-  // A fragment crosses whole, numbered by the transport.
+  // A fragment crosses whole, numbered by the channel.
   const Fragment big = Sample();
   ASSERT_TRUE(actor.Publish(big));
   Fragment in;
@@ -133,23 +133,23 @@ TEST(DdsTransport, RunSpecWeightsAndTrajectoriesCross) {
   EXPECT_EQ(in.initial_state, big.initial_state);
   EXPECT_EQ(in.episode_returns, big.episode_returns);
   // Heartbeats reach the learner.
-  ActorInfo beat;
+  ActorStatus beat;
   beat.steps = 123;
   for (int i = 0; i < 50 && learner.Actors().empty(); ++i) {
     actor.Heartbeat(beat);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  const std::vector<ActorInfo> live = learner.Actors();
+  const std::vector<ActorStatus> live = learner.Actors();
   ASSERT_EQ(live.size(), 1u);
   EXPECT_EQ(live[0].actor, 4242u);
   EXPECT_EQ(live[0].steps, 123u);
 }
 
-TEST(DdsTransport, AnotherRunsPartitionIsNotSeen) {
+TEST(DdsChannel, AnotherRunsPartitionIsNotSeen) {
   unsetenv("CYCLONEDDS_URI");
   const std::string run = "partition-test-" + std::to_string(::getpid());
-  DdsLearnerTransport learner(Spec(run + "-a"));
-  DdsActorTransport actor(run + "-b", 99);
+  DdsLearnerChannel learner(Spec(run + "-a"));
+  DdsActorChannel actor(run + "-b", 99);
   std::atomic<bool> stop{false};
   std::thread timer([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));

@@ -1,4 +1,4 @@
-#include "common/dds/transport.h"
+#include "common/dds/channel.h"
 
 #include <algorithm>
 #include <cstring>
@@ -34,7 +34,7 @@ void CopyInto(const Seq& s, std::vector<T>* v) {
 
 std::vector<uint8_t> Bytes(const std::string& s) { return {s.begin(), s.end()}; }
 
-// The heartbeat's fields, between ActorInfo and the wire's ActorStatus.
+// The heartbeat's fields, between ActorStatus and the wire's ActorStatus.
 template <typename From, typename To>
 void CopyStatus(const From& from, To* to) {
   to->policy_version = from.policy_version;
@@ -74,7 +74,7 @@ bool TakeOne(dds_entity_t reader, const char* what, Use use) {
   const dds_return_t n = dds::Check(dds_take(reader, buf, info, 1, 1), what);
   if (n <= 0) return false;
   if (info[0].valid_data) use(*static_cast<const T*>(buf[0]));
-  dds_return_loan(reader, buf, n);
+  dds::Check(dds_return_loan(reader, buf, n), what);
   return true;
 }
 
@@ -139,7 +139,7 @@ std::vector<Fragment> SplitFragment(const Fragment& f, size_t max_bytes, size_t 
   return out;
 }
 
-int DdsLearnerTransport::ReaderDepth(const RunSpec& spec) {
+int DdsLearnerChannel::ReaderDepth(const RunSpec& spec) {
   // An agent-step is its observation, action, log-probability, reward and done flag.
   const size_t step_bytes = sizeof(float) * (spec.obs_size + spec.act_size + 2) + 1,
                buffer_bytes = step_bytes * std::max<int64_t>(1, spec.config.buffer_size());
@@ -149,7 +149,7 @@ int DdsLearnerTransport::ReaderDepth(const RunSpec& spec) {
   return static_cast<int>(std::clamp<size_t>(parts, 4, 256));
 }
 
-DdsLearnerTransport::DdsLearnerTransport(const RunSpec& spec, dds_domainid_t domain)
+DdsLearnerChannel::DdsLearnerChannel(const RunSpec& spec, dds_domainid_t domain)
     : spec_(spec),
       participant_(domain),
       spec_writer_(dds::MakeWriter(participant_, &swarm_wire_RunSpec_desc, "swarm_RunSpec",
@@ -179,7 +179,7 @@ DdsLearnerTransport::DdsLearnerTransport(const RunSpec& spec, dds_domainid_t dom
   dds::Check(dds_write(spec_writer_.entity.get(), &w), "dds_write RunSpec");
 }
 
-DdsLearnerTransport::~DdsLearnerTransport() {
+DdsLearnerChannel::~DdsLearnerChannel() {
   Close();
   // While the trajectory reader is full, Cyclone's receive thread waits for room, and
   // deleting the reader waits for that thread: a hang if the actors keep writing. (Moving the
@@ -196,16 +196,36 @@ DdsLearnerTransport::~DdsLearnerTransport() {
     const dds_return_t n = dds_take(reader, buf, info, 16, 16);
     if (n < 0) break;
     if (n > 0) {
-      dds_return_loan(reader, buf, n);
+      if (dds_return_loan(reader, buf, n) < 0) break;
       quiet = 0;
     } else {
       ++quiet;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
   }
+  // Every Take deserialised into this one sample: free what its sequences hold, then it.
+  dds_sample_free(take_buf_, &swarm_wire_Trajectory_desc, DDS_FREE_ALL);
 }
 
-bool DdsLearnerTransport::Take(Fragment* f, std::chrono::milliseconds timeout) {
+bool CloseWithin(std::unique_ptr<DdsLearnerChannel> channel, std::chrono::milliseconds limit) {
+  auto closed = std::make_shared<std::atomic<bool>>(false);
+  // Detached when it hangs: the process is about to exit, and the thread owns the channel.
+  std::thread closer([c = std::move(channel), closed]() mutable {
+    c.reset();
+    *closed = true;
+  });
+  const auto give_up = Clock::now() + limit;
+  while (!*closed && Clock::now() < give_up)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (!*closed) {
+    closer.detach();
+    return false;
+  }
+  closer.join();
+  return true;
+}
+
+bool DdsLearnerChannel::Take(Fragment* f, std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   while (!closed_) {
     bool got = false;
@@ -235,7 +255,7 @@ bool DdsLearnerTransport::Take(Fragment* f, std::chrono::milliseconds timeout) {
   return false;
 }
 
-void DdsLearnerTransport::PublishPolicy(std::shared_ptr<const PolicySnapshot> policy) {
+void DdsLearnerChannel::PublishPolicy(std::shared_ptr<const PolicySnapshot> policy) {
   swarm_wire_PolicyWeights w{};
   w.run_id = const_cast<char*>(spec_.run_id.c_str());
   w.version = policy->version;
@@ -247,16 +267,16 @@ void DdsLearnerTransport::PublishPolicy(std::shared_ptr<const PolicySnapshot> po
   dds::Check(dds_write(weights_writer_.entity.get(), &w), "dds_write PolicyWeights");
 }
 
-void DdsLearnerTransport::Close() {
+void DdsLearnerChannel::Close() {
   if (!closed_.exchange(true)) trajectory_wait_.Trigger();
 }
 
-std::vector<ActorInfo> DdsLearnerTransport::Actors() {
+std::vector<ActorStatus> DdsLearnerChannel::Actors() {
   const auto now = Clock::now();
   std::lock_guard lock(mu_);
   auto seen = [&](const swarm_wire_ActorStatus& s) {
     if (s.run_id == nullptr || spec_.run_id != s.run_id) return;
-    ActorInfo& a = actors_[s.actor];
+    ActorStatus& a = actors_[s.actor];
     a.actor = s.actor;
     CopyStatus(s, &a);
     a.last_seen = now;
@@ -264,25 +284,16 @@ std::vector<ActorInfo> DdsLearnerTransport::Actors() {
   while (
       TakeOne<swarm_wire_ActorStatus>(status_reader_.entity.get(), "dds_take ActorStatus", seen)) {
   }
-  std::vector<ActorInfo> live;
-  for (auto it = actors_.begin(); it != actors_.end();) {
-    if (now - it->second.last_seen > kActorTimeout) {
-      it = actors_.erase(it);
-    } else {
-      live.push_back(it->second);
-      ++it;
-    }
-  }
-  return live;
+  return LiveActors(&actors_, now);
 }
 
-std::map<std::string, int64_t> DdsLearnerTransport::Rejected() {
+std::map<std::string, int64_t> DdsLearnerChannel::Rejected() {
   std::lock_guard lock(mu_);
   return rejected_;
 }
 
-DdsActorTransport::DdsActorTransport(const std::string& run_id, uint64_t incarnation,
-                                     dds_domainid_t domain)
+DdsActorChannel::DdsActorChannel(const std::string& run_id, uint64_t incarnation,
+                                 dds_domainid_t domain)
     : run_id_(run_id),
       incarnation_(incarnation),
       participant_(domain),
@@ -300,9 +311,9 @@ DdsActorTransport::DdsActorTransport(const std::string& run_id, uint64_t incarna
       spec_wait_(participant_, spec_reader_.entity.get()),
       weights_wait_(participant_, weights_reader_.entity.get()) {}
 
-DdsActorTransport::~DdsActorTransport() { Close(); }
+DdsActorChannel::~DdsActorChannel() { Close(); }
 
-bool DdsActorTransport::WaitRunSpec(RunSpec* spec, const std::atomic<bool>& stop) {
+bool DdsActorChannel::WaitRunSpec(RunSpec* spec, const std::atomic<bool>& stop) {
   while (!closed_ && !stop) {
     bool got = false;
     TakeOne<swarm_wire_RunSpec>(
@@ -329,7 +340,7 @@ bool DdsActorTransport::WaitRunSpec(RunSpec* spec, const std::atomic<bool>& stop
   return false;
 }
 
-bool DdsActorTransport::PollWeights() {
+bool DdsActorChannel::PollWeights() {
   bool any = false;
   while (TakeOne<swarm_wire_PolicyWeights>(weights_reader_.entity.get(), "dds_take PolicyWeights",
                                            [&](const swarm_wire_PolicyWeights& w) {
@@ -350,14 +361,14 @@ bool DdsActorTransport::PollWeights() {
   return any;
 }
 
-std::shared_ptr<const PolicySnapshot> DdsActorTransport::LatestPolicy() {
+std::shared_ptr<const PolicySnapshot> DdsActorChannel::LatestPolicy() {
   PollWeights();
   std::lock_guard lock(mu_);
   restarted_ = false;
   return policy_;
 }
 
-std::shared_ptr<const PolicySnapshot> DdsActorTransport::WaitPolicy(
+std::shared_ptr<const PolicySnapshot> DdsActorChannel::WaitPolicy(
     int64_t version, std::chrono::milliseconds timeout) {
   const auto start = Clock::now();
   while (!closed_) {
@@ -384,16 +395,16 @@ std::shared_ptr<const PolicySnapshot> DdsActorTransport::WaitPolicy(
   return nullptr;
 }
 
-bool DdsActorTransport::LearnerPresent() {
+bool DdsActorChannel::LearnerPresent() {
   return dds::MatchedReaders(trajectory_writer_.entity.get()) > 0;
 }
 
-bool DdsActorTransport::WaitForLearner() {
+bool DdsActorChannel::WaitForLearner() {
   while (!closed_ && !LearnerPresent()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   return !closed_;
 }
 
-bool DdsActorTransport::Write(const Fragment& fragment) {
+bool DdsActorChannel::Write(const Fragment& fragment) {
   // A fragment that fits one sample goes as it is (no copy); a bigger one in parts.
   std::vector<Fragment> parts;
   if (fragment.agents > 1 && WireBytes(fragment) > kMaxSampleBytes)
@@ -431,7 +442,7 @@ bool DdsActorTransport::Write(const Fragment& fragment) {
   return true;
 }
 
-void DdsActorTransport::Heartbeat(const ActorInfo& a) {
+void DdsActorChannel::Heartbeat(const ActorStatus& a) {
   swarm_wire_ActorStatus s{};
   s.actor = incarnation_;
   s.run_id = const_cast<char*>(run_id_.c_str());
@@ -439,7 +450,7 @@ void DdsActorTransport::Heartbeat(const ActorInfo& a) {
   dds::Check(dds_write(status_writer_.entity.get(), &s), "dds_write ActorStatus");
 }
 
-void DdsActorTransport::Close() {
+void DdsActorChannel::Close() {
   if (!closed_.exchange(true)) {
     spec_wait_.Trigger();
     weights_wait_.Trigger();

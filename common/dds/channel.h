@@ -1,4 +1,4 @@
-// The Transport (common/transport.h) over Cyclone DDS, one class per side. Topics and QoS as
+// The two channel ends (common/channel.h) over Cyclone DDS. Topics and QoS as
 // DESIGN.md lays them out; everything of one run lives in the DDS partition "swarm.<run id>",
 // so runs on one domain never see each other.
 //
@@ -14,21 +14,10 @@
 #include <string>
 #include <vector>
 
+#include "common/channel.h"
 #include "common/dds/dds.h"
-#include "common/transport.h"
-#include "idl/scenario.pb.h"
-#include "idl/train_config.pb.h"
 
 namespace swarm {
-
-// The run an actor joins: what the learner publishes on RunSpec.
-struct RunSpec {
-  std::string run_id;
-  uint64_t learner = 0;  // the learner's incarnation
-  int obs_size = 0, act_size = 0;
-  Scenario scenario;
-  TrainConfig config;
-};
 
 std::string PartitionOf(const std::string& run_id);
 
@@ -42,29 +31,22 @@ std::vector<Fragment> SplitFragment(const Fragment& f, size_t max_bytes, size_t 
 
 constexpr size_t kMaxSampleBytes = 256 * 1024;
 
-class DdsLearnerTransport : public Transport {
+class DdsLearnerChannel : public LearnerChannel {
  public:
   // Publishes `spec` (transient-local) at once.
-  explicit DdsLearnerTransport(const RunSpec& spec, dds_domainid_t domain = 0);
-  ~DdsLearnerTransport() override;
+  explicit DdsLearnerChannel(const RunSpec& spec, dds_domainid_t domain = 0);
+  ~DdsLearnerChannel() override;
 
-  bool Publish(Fragment) override { return false; }
-  std::shared_ptr<const PolicySnapshot> LatestPolicy() override { return nullptr; }
-  using Transport::WaitPolicy;
-  std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t, std::chrono::milliseconds) override {
-    return nullptr;
-  }
   // The next trajectory part of this run. Parts with another run id are dropped and counted
   // ("run-id"), as are parts that cannot be read ("malformed").
   bool Take(Fragment* fragment, std::chrono::milliseconds timeout) override;
   void PublishPolicy(std::shared_ptr<const PolicySnapshot> policy) override;
   void Close() override;
   // Actors with a heartbeat in the last `kActorTimeout`.
-  std::vector<ActorInfo> Actors() override;
+  std::vector<ActorStatus> Actors() override;
   std::map<std::string, int64_t> Rejected() override;
   bool loopback_default() const { return participant_.loopback_default(); }
 
-  static constexpr std::chrono::seconds kActorTimeout{3};
   // Trajectory samples the learner queues for `spec`: one buffer's worth of parts. More
   // only ages (a part that waits longer than max_policy_lag updates is dropped at intake),
   // while a full queue makes the actors wait (backpressure) and leaves the cores to the
@@ -79,18 +61,24 @@ class DdsLearnerTransport : public Transport {
   dds::DataWait trajectory_wait_;
   std::atomic<bool> closed_{false};
   std::mutex mu_;
-  std::map<uint64_t, ActorInfo> actors_;
+  std::map<uint64_t, ActorStatus> actors_;
   std::map<std::string, int64_t> rejected_;
   void* take_buf_;  // a swarm_wire_Trajectory that every Take deserialises into
 };
 
-class DdsActorTransport : public Transport {
- public:
-  DdsActorTransport(const std::string& run_id, uint64_t incarnation, dds_domainid_t domain = 0);
-  ~DdsActorTransport() override;
+// Deletes `channel` on a thread of its own and waits at most `limit`. Cyclone can block
+// deleting a reader that a receive thread is still filling (the destructor works round the
+// usual case); false when the deletion did not finish in time, and the caller should exit
+// without it (the actors see the learner's lease end).
+bool CloseWithin(std::unique_ptr<DdsLearnerChannel> channel, std::chrono::milliseconds limit);
 
-  // Waits for the run's RunSpec: false when `stop` is set or the transport is closed first.
-  bool WaitRunSpec(RunSpec* spec, const std::atomic<bool>& stop);
+class DdsActorChannel : public ActorChannel {
+ public:
+  DdsActorChannel(const std::string& run_id, uint64_t incarnation, dds_domainid_t domain = 0);
+  ~DdsActorChannel() override;
+
+  // Waits for the run's RunSpec: false when `stop` is set or the channel is closed first.
+  bool WaitRunSpec(RunSpec* spec, const std::atomic<bool>& stop) override;
   // Publishes the fragment in parts; waits while no learner is there (and retries while the
   // learner's queue is full). False once closed.
   bool Publish(Fragment fragment) override { return Write(fragment); }
@@ -100,15 +88,13 @@ class DdsActorTransport : public Transport {
   // Waits for a policy of at least `version`, or any new policy from a restarted learner
   // (its versions may start lower, or where the last one stopped), at most `timeout`; null
   // once closed.
-  using Transport::WaitPolicy;
+  using ActorChannel::WaitPolicy;
   std::shared_ptr<const PolicySnapshot> WaitPolicy(int64_t version,
                                                    std::chrono::milliseconds timeout) override;
-  bool Take(Fragment*, std::chrono::milliseconds) override { return false; }
-  void PublishPolicy(std::shared_ptr<const PolicySnapshot>) override {}
   void Close() override;
-  void Heartbeat(const ActorInfo& status);
+  void Heartbeat(const ActorStatus& status) override;
   // Whether a learner's trajectory reader is matched now.
-  bool LearnerPresent();
+  bool LearnerPresent() override;
   static constexpr int kWriterDepth = 1;  // trajectory samples per actor not yet acknowledged
 
  private:

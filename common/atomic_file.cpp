@@ -1,0 +1,57 @@
+#include "common/atomic_file.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+namespace swarm {
+namespace {
+
+std::string Failed(const std::string& path, const char* what) {
+  return path + ": " + what + ": " + std::strerror(errno);
+}
+
+}  // namespace
+
+std::string WriteFileAtomically(const std::string& path, std::string_view bytes) {
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return Failed(tmp, "cannot create");
+  for (size_t written = 0; written < bytes.size();) {
+    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const std::string why = Failed(tmp, "write failed");
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      return why;
+    }
+    written += static_cast<size_t>(n);
+  }
+  if (::fsync(fd) != 0) {
+    const std::string why = Failed(tmp, "fsync failed");
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    return why;
+  }
+  if (::close(fd) != 0) return Failed(tmp, "close failed");
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = Failed(path, "rename failed");
+    ::unlink(tmp.c_str());
+    return why;
+  }
+  // The rename itself is durable only once the folder is.
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  const std::string dir = parent.empty() ? std::filesystem::path(".").string() : parent.string();
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd < 0) return Failed(dir, "cannot open the folder to fsync it");
+  const bool synced = ::fsync(dfd) == 0;
+  ::close(dfd);
+  return synced ? "" : Failed(dir, "fsync of the folder failed");
+}
+
+}  // namespace swarm

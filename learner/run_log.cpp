@@ -1,0 +1,120 @@
+#include "learner/run_log.h"
+
+#include <google/protobuf/text_format.h>
+#include <spdlog/spdlog.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "common/atomic_file.h"
+
+namespace swarm {
+namespace {
+
+constexpr const char* kCsvHeader =
+    "step,mcr,value_loss,policy_loss,entropy,kl,clip_fraction,explained_variance,"
+    "samples_per_s,policy_lag,rejected,updates,actors,incarnations,alpha,rollback_fraction\n";
+
+std::string Text(const google::protobuf::Message& m) {
+  std::string text;
+  google::protobuf::TextFormat::PrintToString(m, &text);
+  return text;
+}
+
+std::string StatusJson(const RunStatus& s) {
+  std::ostringstream o;
+  o << "{\"steps\": " << s.steps << ", \"updates\": " << s.updates << ", \"version\": " << s.version
+    << ", \"elapsed_s\": " << s.elapsed_s << ", \"live_actors\": " << s.live_actors
+    << ", \"incarnations\": " << s.incarnations << ", \"sequence_gaps\": " << s.sequence_gaps
+    << ", \"weights_finite\": " << (s.weights_finite ? "true" : "false") << ", \"rejected\": {";
+  const char* sep = "";
+  for (const auto& [why, n] : s.rejected) {
+    o << sep << "\"" << why << "\": " << n;
+    sep = ", ";
+  }
+  o << "}}\n";
+  return o.str();
+}
+
+}  // namespace
+
+RunLog::RunLog(const std::string& dir, const TrainConfig& config, const Scenario& scenario,
+               bool resume)
+    : dir_(dir) {
+  if (!files()) return;
+  std::filesystem::create_directories(dir_);
+  Save("config.pbtxt", Text(config));
+  Save("scenario.pbtxt", Text(scenario));
+  std::ifstream old(dir_ + "/metrics.csv");
+  if (resume && old) {
+    std::ostringstream s;
+    s << old.rdbuf();
+    csv_ = s.str();
+  }
+  if (csv_.empty()) csv_ = kCsvHeader;
+}
+
+void RunLog::Save(const std::string& name, const std::string& bytes) const {
+  const std::string error = WriteFileAtomically(dir_ + "/" + name, bytes);
+  if (!error.empty()) spdlog::error("{}", error);
+}
+
+void RunLog::Update(const MetricsRow& r) {
+  const UpdateStats& u = r.stats;
+  if (files()) {
+    std::ostringstream o;
+    o << r.steps << "," << r.mcr << "," << u.value_loss << "," << u.policy_loss << "," << u.entropy
+      << "," << u.approx_kl << "," << u.clip_fraction << "," << u.explained_variance << ","
+      << r.samples_per_s << "," << r.policy_lag << "," << r.rejected << "," << r.updates << ","
+      << r.actors << "," << r.incarnations << "," << u.alpha << "," << u.rollback_fraction << "\n";
+    csv_ += o.str();
+  }
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_progress_ < std::chrono::seconds(1) && r.steps < r.total_steps) return;
+  last_progress_ = now;
+  const double eta = std::max<int64_t>(0, r.total_steps - r.steps) /
+                     std::max(1.0, r.steps / std::max(r.elapsed_s, 1e-9));
+  std::string reasons;
+  for (const auto& [why, n] : r.rejected_by)
+    reasons += fmt::format("{}{} {}", reasons.empty() ? " (" : ", ", why, n);
+  if (!reasons.empty()) reasons += ")";
+  spdlog::info(
+      "update {}  steps {}/{}  {:.0f} samples/s  MCR {:.1f}  VL {:.3f}  PL {:.4f}  H {:.2f}  "
+      "KL {:.4f}  clip {:.2f}  EV {:.2f}  lag {:.1f}  actors {}  rejected {}{}  ETA {:.0f}s",
+      r.updates, r.steps, r.total_steps, r.samples_per_s, r.mcr, u.value_loss, u.policy_loss,
+      u.entropy, u.approx_kl, u.clip_fraction, u.explained_variance, r.policy_lag, r.actors,
+      r.rejected, reasons, eta);
+}
+
+void RunLog::Write(const RunStatus& status) {
+  if (!files()) return;
+  last_write_ = std::chrono::steady_clock::now();
+  Save("metrics.csv", csv_);
+  Save("status.json", StatusJson(status));
+}
+
+void RunLog::DrawCurves() const {
+  if (!files()) return;
+  const std::string csv = dir_ + "/metrics.csv", png = dir_ + "/curves.png";
+  std::ostringstream s;
+  s << "set terminal pngcairo size 1400,900 font ',11' noenhanced\nset output '" << png << "'\n"
+    << "set datafile separator ','\nset key off\nset grid\nset xlabel 'agent-steps (millions)'\n"
+    << "set multiplot layout 2,2 title 'training curves (cf. the paper, Fig. 5)'\n";
+  const char* panels[4][2] = {{"2", "mean cumulative reward (MCR)"},
+                              {"3", "value loss"},
+                              {"4", "policy loss"},
+                              {"5", "entropy"}};
+  for (auto& p : panels)
+    s << "set title '" << p[1] << "'\nplot '" << csv << "' every ::1 u ($1/1e6):" << p[0]
+      << " w l lw 2\n";
+  s << "unset multiplot\n";
+  const std::string gp = dir_ + "/curves.gp";
+  std::ofstream(gp) << s.str();
+  if (std::system(("gnuplot '" + gp + "' 2>/dev/null").c_str()) != 0)
+    spdlog::warn("could not draw {} (is gnuplot-nox installed?)", png);
+  std::filesystem::remove(gp);
+}
+
+}  // namespace swarm

@@ -1,0 +1,66 @@
+// The run log: what a training run leaves in its run directory besides checkpoints —
+// config.pbtxt and scenario.pbtxt as run, metrics.csv (one row per update), status.json
+// (what a healthcheck or a test reads) and curves.png — and the progress line on the console.
+// Every file is replaced atomically (common/atomic_file.h).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <string>
+
+#include "idl/scenario.pb.h"
+#include "idl/train_config.pb.h"
+#include "learner/trainer.h"
+
+namespace swarm {
+
+// One update's row of metrics.csv and of the progress line.
+struct MetricsRow {
+  int64_t steps = 0, total_steps = 0, updates = 0;
+  double mcr = 0;  // mean return of the last 100 episodes (NaN before any ended)
+  UpdateStats stats;
+  double samples_per_s = 0, policy_lag = 0, elapsed_s = 0;
+  int64_t rejected = 0;
+  std::map<std::string, int64_t> rejected_by;  // the same by reason
+  size_t actors = 0, incarnations = 0;
+};
+
+// status.json's fields.
+struct RunStatus {
+  int64_t steps = 0, updates = 0, version = 0;
+  double elapsed_s = 0;
+  size_t live_actors = 0, incarnations = 0;
+  int64_t sequence_gaps = 0;
+  bool weights_finite = true;
+  std::map<std::string, int64_t> rejected;  // by reason
+};
+
+class RunLog {
+ public:
+  // `dir` empty: no files, only the console. On resume the existing metrics.csv is kept and
+  // extended.
+  RunLog(const std::string& dir, const TrainConfig& config, const Scenario& scenario, bool resume);
+  bool files() const { return !dir_.empty(); }
+  const std::string& dir() const { return dir_; }
+
+  // Adds a row to metrics.csv and logs the progress line (at most once a second).
+  void Update(const MetricsRow& row);
+  // Replaces status.json and metrics.csv.
+  void Write(const RunStatus& status);
+  // Whether kWriteEvery has passed since the last Write.
+  bool WriteDue() const { return std::chrono::steady_clock::now() - last_write_ >= kWriteEvery; }
+  // curves.png from metrics.csv (gnuplot), the cf. the paper's Fig. 5.
+  void DrawCurves() const;
+
+  static constexpr std::chrono::milliseconds kWriteEvery{500};
+
+ private:
+  void Save(const std::string& name, const std::string& bytes) const;
+
+  std::string dir_;
+  std::string csv_;  // metrics.csv, held whole: replaced atomically like every other file
+  std::chrono::steady_clock::time_point last_write_{}, last_progress_{};
+};
+
+}  // namespace swarm
