@@ -184,6 +184,36 @@ TEST(LearnerLoop, SynchronousWaitsForEveryActorAndAddsInActorOrder) {
   EXPECT_EQ(r.updates, 4);
 }
 
+TEST(LearnerLoop, AnActorWhoseHeartbeatStopsIsLoggedGone) {
+  testing::LogCapture log;
+  TrainConfig config;
+  InProcessChannel channel(1);
+  FakeTrainer trainer;
+  std::atomic<bool> stop{false};
+  LearnerOptions o;
+  o.obs_size = kObs;
+  o.steps = 1000;  // never reached: the test stops the loop
+  o.heartbeats = true;
+  o.stop = &stop;
+  ActorStatus beat;
+  beat.actor = 0x77;
+  o.on_start = [&](int64_t) { channel.Heartbeat(beat); };  // one heartbeat, then silence
+  std::thread watcher([&] {
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (log.Count(spdlog::level::warn, "gone") == 0 &&
+           std::chrono::steady_clock::now() < give_up)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    stop = true;
+  });
+  const LearnerResult r = RunLearner(config, Scenario(), &trainer, &channel, o);
+  watcher.join();
+  EXPECT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(log.Count(spdlog::level::info, "actor 0000000000000077 joined (1 live)"), 1);
+  EXPECT_EQ(
+      log.Count(spdlog::level::warn, "actor 0000000000000077 gone (no heartbeat for 3s; 0 live)"),
+      1);
+}
+
 TEST(LearnerLoop, ResumeWithoutACheckpointFailsClearly) {
   TrainConfig config;
   InProcessChannel channel(1);
