@@ -13,11 +13,15 @@ nn::Activation ActivationOf(ActivationKind kind) {
   return kind == RELU ? nn::Activation::kRelu : nn::Activation::kTanh;
 }
 
+std::vector<int> HiddenSizes(const Network& network) {
+  return {network.hidden().begin(), network.hidden().end()};
+}
+
 namespace {
 
 std::vector<int> MeanHidden(const Network& n) {
   if (n.lstm_size() > 0) return {};  // after the LSTM: one linear layer
-  return {n.hidden().begin(), n.hidden().end()};
+  return HiddenSizes(n);
 }
 
 }  // namespace
@@ -70,17 +74,10 @@ bool GaussianPolicy::Load(const PolicySnapshot& s) {
 
 void GaussianPolicy::NormalizeInto(std::span<const float> obs, int rows, nn::Matrix* out) const {
   if (out->rows() != obs_size_ || out->cols() != rows) out->resize(obs_size_, rows);
-  const bool normalise = !obs_mean_.empty();
-  for (int r = 0; r < rows; ++r) {
-    const float* o = &obs[static_cast<size_t>(r) * obs_size_];
-    float* col = out->col(r).data();
-    if (normalise) {
-      for (int k = 0; k < obs_size_; ++k)
-        col[k] = std::clamp((o[k] - obs_mean_[k]) * obs_inv_std_[k], -10.0f, 10.0f);
-    } else {
-      std::copy(o, o + obs_size_, col);
-    }
-  }
+  const float* mean = obs_mean_.empty() ? nullptr : obs_mean_.data();
+  for (int r = 0; r < rows; ++r)
+    NormalizeObservation(&obs[static_cast<size_t>(r) * obs_size_], obs_size_, mean,
+                         obs_inv_std_.data(), out->col(r).data());
 }
 
 const nn::Matrix& GaussianPolicy::ForwardMean(const nn::Matrix& x, int steps, const nn::Matrix* h0,
@@ -137,7 +134,7 @@ void GaussianPolicy::Act(std::span<const float> obs, int rows, Rng* rng, bool de
   }
   if (squashed_) {
     sq_mean_ = mu_.topRows(act_size_);
-    sq_log_std_ = mu_.bottomRows(act_size_).cwiseMax(-20.0f).cwiseMin(2.0f);
+    nn::ClampLogStd(mu_.bottomRows(act_size_), &sq_log_std_);
     if (noise_.rows() != act_size_ || noise_.cols() != rows) noise_.resize(act_size_, rows);
     for (int r = 0; r < rows; ++r)
       for (int k = 0; k < act_size_; ++k)

@@ -10,8 +10,10 @@
 // state, h and c; actors keep it from step to step and zero it when an episode ends.
 #pragma once
 
+#include <algorithm>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include "common/nn/lstm.h"
 #include "common/nn/mlp.h"
@@ -24,12 +26,27 @@
 namespace swarm {
 
 nn::Activation ActivationOf(ActivationKind kind);
+// The widths of network.hidden, as an MLP takes them.
+std::vector<int> HiddenSizes(const Network& network);
+
+// Normalised observations are clipped to [-kObsClip, kObsClip].
+inline constexpr float kObsClip = 10.0f;
+// One raw observation of n floats into x: (raw - mean) * inv_std clipped to +-kObsClip, or a
+// copy when mean is null (no normaliser).
+inline void NormalizeObservation(const float* raw, int n, const float* mean, const float* inv_std,
+                                 float* __restrict x) {
+  if (mean == nullptr) {
+    std::copy_n(raw, n, x);
+    return;
+  }
+  for (int k = 0; k < n; ++k)
+    x[k] = std::clamp((raw[k] - mean[k]) * inv_std[k], -kObsClip, kObsClip);
+}
 
 class GaussianPolicy {
  public:
   GaussianPolicy(int obs_size, int act_size, const Network& network, Rng* init_rng,
                  bool squashed = false);
-  bool squashed() const { return squashed_; }
 
   int obs_size() const { return obs_size_; }
   int act_size() const { return act_size_; }
@@ -72,7 +89,6 @@ class GaussianPolicy {
   void ResetRows(int first, int count);
   // Writes the state, row after row (state_size() floats each: h, then c).
   void CopyState(std::span<float> out) const;
-  int64_t num_weights() const { return num_weights_; }
 
   // Takes the weights and normaliser of a snapshot (sizes checked; false if they differ).
   bool Load(const PolicySnapshot& snapshot);

@@ -39,10 +39,11 @@ class Rng {
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
   }
 
-  // Whole state, for checkpoints.
+  // Whole state, kStateWords words, for checkpoints.
+  static constexpr int kStateWords = 4;
   const uint64_t* state() const { return s_; }
-  void set_state(const uint64_t s[4]) {
-    for (int i = 0; i < 4; ++i) s_[i] = s[i];
+  void set_state(const uint64_t s[kStateWords]) {
+    for (int i = 0; i < kStateWords; ++i) s_[i] = s[i];
   }
 
  private:
@@ -53,7 +54,7 @@ class Rng {
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
     return z ^ (z >> 31);
   }
-  uint64_t s_[4];
+  uint64_t s_[kStateWords];
 };
 
 }  // namespace swarm

@@ -2,9 +2,9 @@
 // observation normaliser whose statistics travel with the policy weights.
 #pragma once
 
-#include <algorithm>
 #include <cmath>
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace swarm {
@@ -14,9 +14,6 @@ class RunningStats {
   explicit RunningStats(int size = 0) : mean_(size, 0.0), m2_(size, 0.0) {}
 
   int size() const { return static_cast<int>(mean_.size()); }
-  double count() const { return count_; }
-  const std::vector<double>& mean() const { return mean_; }
-  const std::vector<double>& m2() const { return m2_; }
   void Set(double count, std::vector<double> mean, std::vector<double> m2) {
     count_ = count, mean_ = std::move(mean), m2_ = std::move(m2);
   }
@@ -59,20 +56,6 @@ class RunningStats {
     if (p.mean_size() != size() || p.m2_size() != size()) return false;
     Set(p.count(), {p.mean().begin(), p.mean().end()}, {p.m2().begin(), p.m2().end()});
     return true;
-  }
-
-  // Writes (x - mean) / sqrt(var + 1e-8), clipped to [-clip, clip], for each of `rows` rows.
-  void Normalize(std::span<const float> in, int rows, std::span<float> out,
-                 float clip = 10.0f) const {
-    const int n = size();
-    for (int k = 0; k < n; ++k) {
-      const float m = static_cast<float>(mean_[k]);
-      const float inv = static_cast<float>(1.0 / std::sqrt(Variance(k) + 1e-8));
-      for (int r = 0; r < rows; ++r) {
-        const size_t i = static_cast<size_t>(r) * n + k;
-        out[i] = std::clamp((in[i] - m) * inv, -clip, clip);
-      }
-    }
   }
 
  private:

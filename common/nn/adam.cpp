@@ -1,5 +1,6 @@
 #include "common/nn/adam.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -39,6 +40,19 @@ void Adam::Step(float lr) {
       value[i] -= step_size * m[i] / (std::sqrt(v[i]) * inv_sqrt_bc2 + eps_);
     }
   }
+}
+
+std::optional<float> Adam::ClippedStep(std::initializer_list<float> losses, float max_norm,
+                                       float lr) {
+  std::optional<float> norm;
+  const bool finite =
+      std::all_of(losses.begin(), losses.end(), [](float l) { return std::isfinite(l); });
+  if (finite && params_->GradFinite()) {
+    norm = params_->ClipGradNorm(max_norm);
+    Step(lr);
+  }
+  params_->ZeroGrad();
+  return norm;
 }
 
 void Adam::FlattenState(std::span<float> out) const {

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cstdint>
+#include <initializer_list>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -18,6 +20,10 @@ class Adam {
   // t += 1; m = b1 m + (1-b1) g; v = b2 v + (1-b2) g^2;
   // value -= lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps).
   void Step(float lr);
+  // Clips the gradients to a global norm of max_norm (ParameterSet::ClipGradNorm) and steps,
+  // unless a loss or a gradient is not finite: the weights are then kept. Zeroes the
+  // gradients either way. Returns the norm before clipping, or nullopt when it skipped.
+  std::optional<float> ClippedStep(std::initializer_list<float> losses, float max_norm, float lr);
 
   // m of every tensor (ParameterSet order), then v, then the step count as two floats
   // (low and high 24 bits, each an exact integer). Round trips are bit-exact.

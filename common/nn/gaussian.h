@@ -6,8 +6,8 @@
 // backward pass. "Backward" functions write the mean gradient and ADD the log_std gradient
 // (summed over the batch), so a caller zeroes dlog_std once and adds several terms into it.
 //
-// Tanh-squashed Gaussian for SAC, with a state-dependent log_std (act x B; clamping it to
-// [-20, 2] is the caller's job): a reparameterised sample and its log-probability.
+// Tanh-squashed Gaussian for SAC, with a state-dependent log_std (act x B; the caller clamps
+// it with ClampLogStd): a reparameterised sample and its log-probability.
 #pragma once
 
 #include "common/nn/tensor.h"
@@ -34,6 +34,15 @@ void GaussianKl(const Matrix& mean_old, const Vector& log_std_old, const Matrix&
 void GaussianKlBackward(const Matrix& mean_old, const Vector& log_std_old, const Matrix& mean_new,
                         const Vector& log_std_new, const Vector& dkl, Matrix* dmean_new,
                         Vector* dlog_std_new);
+
+// The bounds of a state-dependent log_std (SAC's usual ones), and the clamp to them.
+inline constexpr float kLogStdMin = -20.0f, kLogStdMax = 2.0f;
+template <class Derived>
+void ClampLogStd(const Eigen::MatrixBase<Derived>& raw, Matrix* log_std) {
+  *log_std = raw.cwiseMax(kLogStdMin).cwiseMin(kLogStdMax);
+}
+// Whether ClampLogStd moves this value (no gradient passes the clamp there).
+inline bool LogStdClamped(float raw) { return raw < kLogStdMin || raw > kLogStdMax; }
 
 // u = mean + exp(log_std) * noise, action = tanh(u),
 // logp_j = sum_i [log N(u_ij; mean_ij, exp(log_std_ij)) - log(1 - tanh(u_ij)^2 + 1e-6)].

@@ -140,5 +140,35 @@ TEST(GaussianPolicy, SnapshotRoundTripCarriesTheRecurrentWeights) {
   EXPECT_FALSE(GaussianPolicy(5, 2, Net(0), &rng).Load(s));  // other shape: refused
 }
 
+TEST(NormalizeObservation, ScalesClipsOrCopies) {
+  const float raw[4] = {1, 3, -100, 100}, mean[4] = {1, 1, 0, 0}, inv_std[4] = {2, 2, 1, 1};
+  float x[4];
+  NormalizeObservation(raw, 4, mean, inv_std, x);
+  EXPECT_EQ(x[0], 0.0f);
+  EXPECT_EQ(x[1], 4.0f);
+  EXPECT_EQ(x[2], -kObsClip);
+  EXPECT_EQ(x[3], kObsClip);
+  NormalizeObservation(raw, 4, nullptr, nullptr, x);
+  EXPECT_EQ(std::vector<float>(x, x + 4), std::vector<float>(raw, raw + 4));
+}
+
+TEST(GaussianPolicy, NormalizeIntoAppliesTheNormaliserToEveryRow) {
+  Rng rng(1);
+  GaussianPolicy p(2, 1, Net(0), &rng);
+  const std::vector<float> obs = {1, 2, 30, -40};
+  p.SetNormalizer({0, 1}, {1, 0.5f});
+  Matrix x;
+  p.NormalizeInto(obs, 2, &x);
+  EXPECT_EQ(x, (Matrix(2, 2) << 1, 10, 0.5f, -10).finished());
+  p.SetNormalizer({}, {});
+  p.NormalizeInto(obs, 2, &x);
+  EXPECT_EQ(x, (Matrix(2, 2) << 1, 30, 2, -40).finished());
+}
+
+TEST(HiddenSizes, AreTheNetworksHiddenWidths) {
+  EXPECT_EQ(HiddenSizes(Net(0)), (std::vector<int>{8, 6}));
+  EXPECT_TRUE(HiddenSizes(Network()).empty());
+}
+
 }  // namespace
 }  // namespace swarm

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -113,6 +114,49 @@ TEST(Adam, WrongStateSizeThrows) {
   std::vector<float> state(adam.state_size() + 1);
   EXPECT_THROW(adam.FlattenState(state), std::invalid_argument);
   EXPECT_THROW(adam.UnflattenState(state), std::invalid_argument);
+}
+
+// The same gradients through ClippedStep and through ClipGradNorm then Step: identical
+// weights, the norm before clipping returned, the gradients zeroed.
+TEST(Adam, ClippedStepClipsToTheMaxNormThenSteps) {
+  Rng rng(3);
+  const Matrix grad = RandomMatrix(3, 4, &rng, 10);
+  Tensor a = ZeroTensor(3, 4), b = ZeroTensor(3, 4);
+  ParameterSet pa, pb;
+  pa.Add(&a);
+  pb.Add(&b);
+  Adam adam_a(&pa), adam_b(&pb);
+  a.grad = grad;
+  b.grad = grad;
+  const std::optional<float> norm = adam_a.ClippedStep({1.0f, 2.0f}, 0.5f, 0.01f);
+  const float want = pb.ClipGradNorm(0.5f);
+  adam_b.Step(0.01f);
+  ASSERT_TRUE(norm.has_value());
+  EXPECT_EQ(*norm, want);
+  EXPECT_GT(*norm, 0.5f);
+  EXPECT_EQ(0, std::memcmp(a.value.data(), b.value.data(), sizeof(float) * a.value.size()));
+  EXPECT_EQ(a.grad, Matrix::Zero(3, 4));
+  EXPECT_EQ(adam_a.steps(), 1);
+}
+
+TEST(Adam, ClippedStepSkipsNonFiniteLossesAndGradients) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  Tensor t = ZeroTensor(2, 2);
+  ParameterSet params;
+  params.Add(&t);
+  Adam adam(&params);
+  for (const float loss : {nan, inf, -inf}) {
+    t.grad.setConstant(1);
+    EXPECT_FALSE(adam.ClippedStep({0.5f, loss}, 1.0f, 0.01f).has_value()) << loss;
+    EXPECT_EQ(t.grad, Matrix::Zero(2, 2));
+  }
+  t.grad.setConstant(1);
+  t.grad(1, 0) = nan;
+  EXPECT_FALSE(adam.ClippedStep({0.5f}, 1.0f, 0.01f).has_value());
+  EXPECT_EQ(t.grad, Matrix::Zero(2, 2));
+  EXPECT_EQ(t.value, Matrix::Zero(2, 2));  // the weights were kept
+  EXPECT_EQ(adam.steps(), 0);
 }
 
 }  // namespace

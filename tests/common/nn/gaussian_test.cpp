@@ -188,5 +188,17 @@ TEST(Gaussian, SquashedSampleBackwardMatchesFiniteDifferences) {
   EXPECT_TRUE(CheckGradient(logp_only, &log_std, dls));
 }
 
+TEST(ClampLogStd, ClampsToTheBoundsAndSaysWhere) {
+  const Matrix raw = (Matrix(1, 4) << -30, -20, 2, 5).finished();
+  Matrix ls;
+  ClampLogStd(raw, &ls);
+  EXPECT_EQ(ls, (Matrix(1, 4) << kLogStdMin, -20, 2, kLogStdMax).finished());
+  EXPECT_TRUE(LogStdClamped(-30));
+  EXPECT_FALSE(LogStdClamped(kLogStdMin));
+  EXPECT_FALSE(LogStdClamped(0));
+  EXPECT_FALSE(LogStdClamped(kLogStdMax));
+  EXPECT_TRUE(LogStdClamped(5));
+}
+
 }  // namespace
 }  // namespace swarm::nn
