@@ -1,18 +1,27 @@
 #include "learner/ppo_trainer.h"
 
 #include <algorithm>
-#include <cmath>
 #include <numeric>
+#include <optional>
+#include <span>
 
 #include "common/nn/gaussian.h"
-#include "common/nn/schedule.h"
 #include "learner/gae.h"
-#include "learner/ppo.h"
 
 namespace swarm {
 namespace {
 
-std::vector<int> Hidden(const Network& n) { return {n.hidden().begin(), n.hidden().end()}; }
+// 1 - Var(R - V) / Var(R) of the critic's values V and the returns R (0 when R is constant).
+float ExplainedVariance(std::span<const float> returns, std::span<const float> values) {
+  const int64_t n = static_cast<int64_t>(returns.size());
+  double mr = 0, mr2 = 0, me = 0, me2 = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    const double r = returns[i], e = returns[i] - values[i];
+    mr += r, mr2 += r * r, me += e, me2 += e * e;
+  }
+  const double vr = mr2 / n - (mr / n) * (mr / n), ve = me2 / n - (me / n) * (me / n);
+  return vr > 1e-12 ? static_cast<float>(1.0 - ve / vr) : 0.0f;
+}
 
 }  // namespace
 
@@ -23,7 +32,7 @@ PpoTrainer::PpoTrainer(const TrainConfig& config, int obs_size, int act_size, ui
       rng_(seed),
       policy_(obs_size, act_size, config.network(), &rng_),
       old_policy_(obs_size, act_size, config.network(), &rng_),
-      critic_(obs_size + config.network().lstm_size(), Hidden(config.network()), 1,
+      critic_(obs_size + config.network().lstm_size(), HiddenSizes(config.network()), 1,
               ActivationOf(config.network().activation()), &rng_, 1.0f),
       obs_stats_(obs_size),
       unit_(config.network().lstm_size() > 0 ? config.network().sequence_length() : 1) {
@@ -186,46 +195,46 @@ UpdateStats PpoTrainer::Update(double progress) {
   const int64_t n = size_;
   s.samples = n;
   if (n == 0) return s;
-  // Explained variance of the critic's values before the update.
-  {
-    double mr = 0, mr2 = 0, me = 0, me2 = 0;
-    for (int64_t i = 0; i < n; ++i) {
-      const double r = returns_[i], e = returns_[i] - values_[i];
-      mr += r, mr2 += r * r, me += e, me2 += e * e;
-    }
-    const double vr = mr2 / n - (mr / n) * (mr / n), ve = me2 / n - (me / n) * (me / n);
-    s.explained_variance = vr > 1e-12 ? static_cast<float>(1.0 - ve / vr) : 0.0f;
-  }
+  // Of the critic's values before the update.
+  s.explained_variance = ExplainedVariance({returns_.data(), static_cast<size_t>(n)},
+                                           {values_.data(), static_cast<size_t>(n)});
   if (config_.ppo().normalize_advantages()) NormalizeAdvantages(std::span<float>(adv_.data(), n));
-  // Value normalisation: the statistics take in this buffer's returns, then the critic's
-  // targets (and the old values, for clip_value) are the returns so scaled.
-  float value_var = 1;
-  if (config_.ppo().normalize_values()) {
-    value_stats_.Add(returns_, static_cast<int>(n));
-    std::vector<float> m, inv;
-    value_stats_.Normalizer(&m, &inv);
-    value_var = 1 / (inv[0] * inv[0]);
-    for (auto* v : {&returns_, &values_})
-      for (float& x : *v) x = (x - m[0]) * inv[0];
-  }
-  const bool tppo = config_.algorithm() == TPPO;
-  if (tppo) old_policy_.Load(*Snapshot());
+  const float value_var = NormalizeValueTargets();
+  if (config_.algorithm() == TPPO) old_policy_.Load(*Snapshot());
   // As in ML-Agents, whose names Table 5 uses: a linear schedule also takes beta down to
   // 1e-5 and epsilon down to 0.1 over the run (docs/paper-mapping.md).
-  const auto scheduled = [&](float base, float floor) {
-    return nn::ScheduledRate(
-        config_.schedule() == LINEAR ? nn::Schedule::kLinear : nn::Schedule::kConstant, base,
-        static_cast<int64_t>(progress * 1e9), 1000000000, floor);
-  };
-  const float lr = scheduled(config_.learning_rate(), 0),
-              beta = scheduled(config_.ppo().entropy_coef(), 1e-5f),
-              clip = scheduled(config_.ppo().clip(), 0.1f);
-  s.learning_rate = lr;
+  const Coefficients k{Scheduled(config_, config_.learning_rate(), progress, 0),
+                       Scheduled(config_, config_.ppo().entropy_coef(), progress, 1e-5f),
+                       Scheduled(config_, config_.ppo().clip(), progress, 0.1f)};
+  s.learning_rate = k.lr;
+  const int minibatches = Epochs(k, value_var, &s);
+  if (minibatches > 0) {
+    const float inv = 1.0f / minibatches;
+    for (float* v :
+         {&s.policy_loss, &s.value_loss, &s.entropy, &s.approx_kl, &s.clip_fraction, &s.grad_norm})
+      *v *= inv;
+  }
+  ClearBuffer();
+  ++version_;
+  ++updates_;
+  return s;
+}
+
+float PpoTrainer::NormalizeValueTargets() {
+  if (!config_.ppo().normalize_values()) return 1;
+  value_stats_.Add(returns_, static_cast<int>(size_));
+  std::vector<float> m, inv;
+  value_stats_.Normalizer(&m, &inv);
+  for (auto* v : {&returns_, &values_})
+    for (float& x : *v) x = (x - m[0]) * inv[0];
+  return 1 / (inv[0] * inv[0]);
+}
+
+int PpoTrainer::Epochs(const Coefficients& k, float value_var, UpdateStats* s) {
   // Minibatches of whole units (sequences when recurrent, single samples otherwise).
-  const int64_t units = n / unit_;
+  const int64_t n = size_, units = n / unit_;
   const int mb_units =
       static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(config_.batch_size(), n) / unit_));
-  const int batch = mb_units * unit_;
   order_.resize(units);
   std::iota(order_.begin(), order_.end(), 0);
   int minibatches = 0;
@@ -233,78 +242,88 @@ UpdateStats PpoTrainer::Update(double progress) {
     for (int64_t i = units - 1; i > 0; --i) std::swap(order_[i], order_[rng_.Below(i + 1)]);
     for (int64_t start = 0; start + mb_units <= units; start += mb_units) {
       Gather(start, mb_units);
-      // Policy.
-      const bool rnn = policy_.recurrent();
-      const nn::Matrix& mean = policy_.ForwardMean(x_, unit_, &h0_, &c0_, &keep_mb_);
-      ls_ = policy_.log_std().value.col(0);
-      nn::GaussianLogProb(mean, ls_, a_, &logp_new_);
-      const std::span<const float> logp_new(logp_new_.data(), batch);
-      PolicyLossTerms terms;
-      if (tppo) {
-        old_mean_ = old_policy_.ForwardMean(x_, unit_, &h0_, &c0_, &keep_mb_);
-        old_ls_ = old_policy_.log_std().value.col(0);
-        nn::GaussianKl(old_mean_, old_ls_, mean, ls_, &kl_);
-        terms = TppoPolicyLoss(
-            logp_new, mb_logp_old_, mb_adv_, std::span<const float>(kl_.data(), batch),
-            config_.ppo().kl_threshold(), config_.ppo().rollback_alpha(), dlogp_, dkl_);
-      } else {
-        terms = PpoPolicyLoss(logp_new, mb_logp_old_, mb_adv_, clip, dlogp_);
-      }
-      dlogp_vec_ = Eigen::Map<const nn::Vector>(dlogp_.data(), batch);
-      dls_ = nn::Vector::Zero(act_size_);
-      nn::GaussianLogProbBackward(mean, ls_, a_, dlogp_vec_, &dmean_, &dls_);
-      if (tppo) {
-        dkl_vec_ = Eigen::Map<const nn::Vector>(dkl_.data(), batch);
-        nn::GaussianKlBackward(old_mean_, old_ls_, mean, ls_, dkl_vec_, &dmean_kl_, &dls_);
-        dmean_ += dmean_kl_;
-      }
-      const float entropy = nn::GaussianEntropy(ls_);
-      nn::GaussianEntropyBackward(ls_, -beta, &dls_);  // loss term -beta * H
-      policy_.BackwardMean(dmean_);
-      policy_.log_std().grad.col(0) += dls_;
-      // Critic.
-      if (rnn) {
-        z_.resize(obs_size_ + policy_.memory_size(), batch);
-        z_.topRows(obs_size_) = x_;
-        z_.bottomRows(policy_.memory_size()) = policy_.memory();
-      }
-      const nn::Matrix& v = critic_.Forward(rnn ? z_ : x_);
-      for (int j = 0; j < batch; ++j) mb_v_[j] = v(0, j);
-      const float vloss =
-          ValueLoss(mb_v_, mb_val_, mb_ret_, config_.ppo().clip_value(), clip, dvalue_);
-      dv_.resize(1, batch);
-      for (int j = 0; j < batch; ++j) dv_(0, j) = config_.ppo().value_coef() * dvalue_[j];
-      critic_.Backward(dv_);
-      // A non-finite loss or gradient never reaches the weights.
-      const bool finite =
-          std::isfinite(terms.policy_loss) && std::isfinite(vloss) && params_.GradFinite();
-      if (finite) {
-        s.grad_norm += params_.ClipGradNorm(config_.max_grad_norm());
-        adam_->Step(lr);
-      } else {
-        ++s.skipped_minibatches;
-      }
-      params_.ZeroGrad();
-      s.policy_loss += terms.policy_loss;
-      s.value_loss += vloss * value_var;  // in the returns' units
-      s.entropy += entropy;
-      s.approx_kl += terms.approx_kl;
-      s.clip_fraction += terms.clip_fraction;
+      MinibatchStep(k, value_var, s);
       ++minibatches;
     }
   }
-  if (minibatches > 0) {
-    const float inv = 1.0f / minibatches;
-    for (float* v :
-         {&s.policy_loss, &s.value_loss, &s.entropy, &s.approx_kl, &s.clip_fraction, &s.grad_norm})
-      *v *= inv;
+  return minibatches;
+}
+
+void PpoTrainer::MinibatchStep(const Coefficients& k, float value_var, UpdateStats* s) {
+  float entropy = 0;
+  const PolicyLossTerms terms = PolicyBackward(k, &entropy);
+  const float vloss = CriticBackward(k.clip);
+  // A non-finite loss or gradient never reaches the weights.
+  if (const std::optional<float> norm =
+          adam_->ClippedStep({terms.policy_loss, vloss}, config_.max_grad_norm(), k.lr)) {
+    s->grad_norm += *norm;
+  } else {
+    ++s->skipped_minibatches;
   }
+  s->policy_loss += terms.policy_loss;
+  s->value_loss += vloss * value_var;  // in the returns' units
+  s->entropy += entropy;
+  s->approx_kl += terms.approx_kl;
+  s->clip_fraction += terms.clip_fraction;
+}
+
+PolicyLossTerms PpoTrainer::PolicyBackward(const Coefficients& k, float* entropy) {
+  const int batch = static_cast<int>(x_.cols());
+  const bool tppo = config_.algorithm() == TPPO;
+  const nn::Matrix& mean = policy_.ForwardMean(x_, unit_, &h0_, &c0_, &keep_mb_);
+  ls_ = policy_.log_std().value.col(0);
+  nn::GaussianLogProb(mean, ls_, a_, &logp_new_);
+  const std::span<const float> logp_new(logp_new_.data(), batch);
+  const PolicyLossTerms terms =
+      tppo ? TppoLoss(mean, logp_new)
+           : PpoPolicyLoss(logp_new, mb_logp_old_, mb_adv_, k.clip, dlogp_);
+  dlogp_vec_ = Eigen::Map<const nn::Vector>(dlogp_.data(), batch);
+  dls_ = nn::Vector::Zero(act_size_);
+  nn::GaussianLogProbBackward(mean, ls_, a_, dlogp_vec_, &dmean_, &dls_);
+  if (tppo) TppoKlBackward(mean);
+  *entropy = nn::GaussianEntropy(ls_);
+  nn::GaussianEntropyBackward(ls_, -k.beta, &dls_);  // loss term -beta * H
+  policy_.BackwardMean(dmean_);
+  policy_.log_std().grad.col(0) += dls_;
+  return terms;
+}
+
+PolicyLossTerms PpoTrainer::TppoLoss(const nn::Matrix& mean, std::span<const float> logp_new) {
+  old_mean_ = old_policy_.ForwardMean(x_, unit_, &h0_, &c0_, &keep_mb_);
+  old_ls_ = old_policy_.log_std().value.col(0);
+  nn::GaussianKl(old_mean_, old_ls_, mean, ls_, &kl_);
+  return TppoPolicyLoss(logp_new, mb_logp_old_, mb_adv_,
+                        std::span<const float>(kl_.data(), logp_new.size()),
+                        config_.ppo().kl_threshold(), config_.ppo().rollback_alpha(), dlogp_, dkl_);
+}
+
+void PpoTrainer::TppoKlBackward(const nn::Matrix& mean) {
+  dkl_vec_ = Eigen::Map<const nn::Vector>(dkl_.data(), x_.cols());
+  nn::GaussianKlBackward(old_mean_, old_ls_, mean, ls_, dkl_vec_, &dmean_kl_, &dls_);
+  dmean_ += dmean_kl_;
+}
+
+float PpoTrainer::CriticBackward(float clip) {
+  const int batch = static_cast<int>(x_.cols());
+  const bool rnn = policy_.recurrent();
+  if (rnn) {
+    z_.resize(obs_size_ + policy_.memory_size(), batch);
+    z_.topRows(obs_size_) = x_;
+    z_.bottomRows(policy_.memory_size()) = policy_.memory();
+  }
+  const nn::Matrix& v = critic_.Forward(rnn ? z_ : x_);
+  for (int j = 0; j < batch; ++j) mb_v_[j] = v(0, j);
+  const float vloss = ValueLoss(mb_v_, mb_val_, mb_ret_, config_.ppo().clip_value(), clip, dvalue_);
+  dv_.resize(1, batch);
+  for (int j = 0; j < batch; ++j) dv_(0, j) = config_.ppo().value_coef() * dvalue_[j];
+  critic_.Backward(dv_);
+  return vloss;
+}
+
+void PpoTrainer::ClearBuffer() {
   size_ = 0;
   for (auto* v : {&obs_, &actions_, &logp_, &adv_, &returns_, &values_, &keep_, &state_})
     v->clear();
-  ++version_;
-  ++updates_;
-  return s;
 }
 
 void PpoTrainer::Gather(int64_t start, int units) {
@@ -369,15 +388,14 @@ void PpoTrainer::SaveState(CheckpointState* st) const {
   if (config_.ppo().normalize_values()) value_stats_.Save(st->mutable_value_stats());
   st->set_policy_version(version_);
   st->set_updates(updates_);
-  st->clear_rng_state();
-  for (int i = 0; i < 4; ++i) st->add_rng_state(rng_.state()[i]);
+  SaveRng(rng_, st);
 }
 
 bool PpoTrainer::LoadState(const CheckpointState& st) {
   if (st.obs_size() != obs_size_ || st.act_size() != act_size_ ||
       st.weights_size() != params_.size() || st.optimizer_size() != adam_->state_size() ||
       st.obs_stats().mean_size() != obs_size_ || st.obs_stats().m2_size() != obs_size_ ||
-      st.rng_state_size() != 4)
+      st.rng_state_size() != Rng::kStateWords)
     return false;
   RunningStats values(1);
   if (config_.ppo().normalize_values() && !values.Load(st.value_stats())) return false;
@@ -387,9 +405,7 @@ bool PpoTrainer::LoadState(const CheckpointState& st) {
   value_stats_ = std::move(values);
   version_ = st.policy_version();
   updates_ = st.updates();
-  uint64_t r[4];
-  for (int i = 0; i < 4; ++i) r[i] = st.rng_state(i);
-  rng_.set_state(r);
+  LoadRng(st, &rng_);  // its size was checked above
   return true;
 }
 

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "common/nn/adam.h"
@@ -19,6 +20,7 @@
 #include "common/transport.h"
 #include "idl/checkpoint.pb.h"
 #include "idl/train_config.pb.h"
+#include "learner/ppo.h"
 #include "learner/trainer.h"
 
 namespace swarm {
@@ -30,7 +32,6 @@ class PpoTrainer : public Trainer {
   // Adds a fragment that passed intake validation: updates the normaliser, stores the
   // normalised observations, critic values and GAE advantages of every agent's steps.
   void Add(const Fragment& fragment) override;
-  int64_t buffered() const { return size_; }
   bool Ready() const override { return size_ >= config_.buffer_size(); }
   // Epochs of minibatch updates over the buffer, then clears it and bumps the version.
   // `progress` in [0, 1] drives the learning-rate schedule.
@@ -39,7 +40,6 @@ class PpoTrainer : public Trainer {
   int64_t version() const override { return version_; }
   int64_t updates() const override { return updates_; }
   std::shared_ptr<PolicySnapshot> Snapshot() const override;
-  GaussianPolicy& policy() { return policy_; }
   // Every parameter (policy, then critic), flattened.
   std::vector<float> Weights() const override {
     std::vector<float> w(params_.size());
@@ -60,6 +60,28 @@ class PpoTrainer : public Trainer {
                        std::vector<float>* final_value);
   // Gathers minibatch columns for units order_[start, start + units).
   void Gather(int64_t start, int units);
+
+  // An update's scheduled coefficients: learning rate, entropy beta, clip epsilon.
+  struct Coefficients {
+    float lr, beta, clip;
+  };
+  // With normalize_values: takes the buffer's returns into the statistics and scales the
+  // critic's targets and old values by them; returns the returns' variance (else 1).
+  float NormalizeValueTargets();
+  // The epochs of shuffled minibatches over the buffer; returns how many minibatches ran.
+  int Epochs(const Coefficients& k, float value_var, UpdateStats* s);
+  // Forward, backward and the clipped Adam step on the gathered minibatch.
+  void MinibatchStep(const Coefficients& k, float value_var, UpdateStats* s);
+  // The policy loss of the minibatch, its gradient added to the policy's; writes the entropy.
+  PolicyLossTerms PolicyBackward(const Coefficients& k, float* entropy);
+  // TPPO: the KL of the old policy to `mean` (this minibatch's) and the rollback objective.
+  PolicyLossTerms TppoLoss(const nn::Matrix& mean, std::span<const float> logp_new);
+  // TPPO: adds the rollback term's gradient through the KL into dmean_ and dls_.
+  void TppoKlBackward(const nn::Matrix& mean);
+  // The value loss of the minibatch, its gradient added to the critic's.
+  float CriticBackward(float clip);
+  // Empties the on-policy buffer.
+  void ClearBuffer();
 
   TrainConfig config_;
   int obs_size_, act_size_;

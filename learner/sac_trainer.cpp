@@ -6,13 +6,10 @@
 #include <span>
 
 #include "common/nn/gaussian.h"
-#include "common/nn/schedule.h"
 #include "learner/sac.h"
 
 namespace swarm {
 namespace {
-
-std::vector<int> Hidden(const Network& n) { return {n.hidden().begin(), n.hidden().end()}; }
 
 // x <- tau * from + (1 - tau) * x over two parameter sets of the same layout.
 void SoftUpdate(const nn::ParameterSet& from, nn::ParameterSet* to, float tau) {
@@ -20,19 +17,6 @@ void SoftUpdate(const nn::ParameterSet& from, nn::ParameterSet* to, float tau) {
     nn::Matrix& t = to->tensors()[i]->value;
     t = tau * from.tensors()[i]->value + (1.0f - tau) * t;
   }
-}
-
-// Clips and applies the gradients, unless the loss or a gradient is not finite (the weights
-// are then kept and the step counted as skipped); zeroes them either way.
-void ClippedStep(float loss, float max_norm, float lr, nn::ParameterSet* params, nn::Adam* adam,
-                 UpdateStats* s) {
-  if (std::isfinite(loss) && params->GradFinite()) {
-    params->ClipGradNorm(max_norm);
-    adam->Step(lr);
-  } else {
-    ++s->skipped_minibatches;
-  }
-  params->ZeroGrad();
 }
 
 // The floats of a 1 x B row or a vector, for the per-sample losses of sac.h.
@@ -49,9 +33,9 @@ SacTrainer::SacTrainer(const TrainConfig& config, int obs_size, int act_size, ui
       act_size_(act_size),
       rng_(seed),
       policy_(obs_size, act_size, config.network(), &rng_, /*squashed=*/true),
-      q1_(obs_size + act_size + config.network().lstm_size(), Hidden(config.network()), 1,
+      q1_(obs_size + act_size + config.network().lstm_size(), HiddenSizes(config.network()), 1,
           ActivationOf(config.network().activation()), &rng_),
-      q2_(obs_size + act_size + config.network().lstm_size(), Hidden(config.network()), 1,
+      q2_(obs_size + act_size + config.network().lstm_size(), HiddenSizes(config.network()), 1,
           ActivationOf(config.network().activation()), &rng_),
       q1_target_(q1_),
       q2_target_(q2_),
@@ -145,13 +129,6 @@ void SacTrainer::SampleBatch() {
   const int units = static_cast<int>(w_.idx.size()), l = unit_, mem = memory_;
   const float* mean = mean_obs_.empty() ? nullptr : mean_obs_.data();
   const float* inv_std = inv_std_obs_.data();
-  auto normalized = [n = obs_size_, mean, inv_std](const float* raw, float* __restrict x) {
-    if (mean == nullptr) {
-      std::copy_n(raw, n, x);
-    } else {
-      for (int k = 0; k < n; ++k) x[k] = std::clamp((raw[k] - mean[k]) * inv_std[k], -10.0f, 10.0f);
-    }
-  };
   for (int j = 0; j < units; ++j) {
     const size_t unit = static_cast<size_t>(w_.idx[j]);
     if (policy_.recurrent()) {
@@ -162,8 +139,9 @@ void SacTrainer::SampleBatch() {
     for (int tau = 0; tau < l; ++tau) {
       const size_t row = unit * l + tau;
       const int c = tau * units + j;
-      normalized(&obs_[row * obs_size_], w_.obs.col(c).data());
-      normalized(&next_obs_[row * obs_size_], w_.next_obs.col(c).data());
+      NormalizeObservation(&obs_[row * obs_size_], obs_size_, mean, inv_std, w_.obs.col(c).data());
+      NormalizeObservation(&next_obs_[row * obs_size_], obs_size_, mean, inv_std,
+                           w_.next_obs.col(c).data());
       std::copy_n(&actions_[row * act_size_], act_size_, w_.xa.col(c).data() + obs_size_);
       w_.rewards[c] = rewards_[row];
       if (policy_.recurrent()) w_.keep(0, c) = keep_[row];
@@ -176,7 +154,7 @@ void SacTrainer::SampleBatch() {
 void SacTrainer::SplitPolicyOutput(const nn::Matrix& out, nn::Matrix* mean, nn::Matrix* ls,
                                    nn::Matrix* raw_ls) const {
   *mean = out.topRows(act_size_);
-  *ls = out.bottomRows(act_size_).cwiseMax(-20.0f).cwiseMin(2.0f);
+  nn::ClampLogStd(out.bottomRows(act_size_), ls);
   if (raw_ls != nullptr) *raw_ls = out.bottomRows(act_size_);
 }
 
@@ -235,7 +213,7 @@ float SacTrainer::PolicyLoss(const nn::Matrix& out, float alpha) {
   nn::SquashedSampleBackward(w_.mean, w_.ls, w_.eps, w_.daction, w_.dlogp, &w_.dmean, &w_.dls);
   // The clamp of log_std passes no gradient where it is active.
   for (Eigen::Index i = 0; i < w_.dls.size(); ++i)
-    if (w_.raw_ls.data()[i] < -20.0f || w_.raw_ls.data()[i] > 2.0f) w_.dls.data()[i] = 0;
+    if (nn::LogStdClamped(w_.raw_ls.data()[i])) w_.dls.data()[i] = 0;
   w_.dpolicy.topRows(act_size_) = w_.dmean;
   w_.dpolicy.bottomRows(act_size_) = w_.dls;
   return ploss;
@@ -243,20 +221,20 @@ float SacTrainer::PolicyLoss(const nn::Matrix& out, float alpha) {
 
 void SacTrainer::GradientStep(float lr, UpdateStats* s) {
   SampleBatch();
-  const float alpha = std::exp(log_alpha_.value(0, 0));
+  const float alpha = this->alpha();
   // Recurrent: one pass of the policy serves the critics' inputs, the targets' next step and
   // the policy step (its parameters do not change before that step).
   const nn::Matrix* out = policy_.recurrent() ? &UnrollPolicy() : nullptr;
   Targets(alpha);
   // Critics.
   const float qloss = CriticLoss();
-  ClippedStep(qloss, config_.max_grad_norm(), lr, &q_params_, q_adam_.get(), s);
+  if (!q_adam_->ClippedStep({qloss}, config_.max_grad_norm(), lr)) ++s->skipped_minibatches;
   // Policy.
   if (out == nullptr) out = &policy_.mean_net().Forward(w_.obs);
   FillNoise(&w_.eps);
   const float ploss = PolicyLoss(*out, alpha);
   policy_.BackwardMean(w_.dpolicy);
-  ClippedStep(ploss, config_.max_grad_norm(), lr, &policy_params_, policy_adam_.get(), s);
+  if (!policy_adam_->ClippedStep({ploss}, config_.max_grad_norm(), lr)) ++s->skipped_minibatches;
   // Entropy coefficient.
   float dla = 0;
   AlphaLoss(log_alpha_.value(0, 0), Floats(w_.logp), target_entropy_, &dla);
@@ -279,9 +257,7 @@ UpdateStats SacTrainer::Update(double progress) {
     obs_stats_.Normalizer(&mean_obs_, &inv_std_obs_);
     policy_.SetNormalizer(mean_obs_, inv_std_obs_);
   }
-  const float lr = nn::ScheduledRate(
-      config_.schedule() == LINEAR ? nn::Schedule::kLinear : nn::Schedule::kConstant,
-      config_.learning_rate(), static_cast<int64_t>(progress * 1e9), 1000000000);
+  const float lr = Scheduled(config_, config_.learning_rate(), progress);
   s.learning_rate = lr;
   for (int i = 0; i < steps; ++i) GradientStep(lr, &s);
   if (steps > 0) {
@@ -329,8 +305,7 @@ void SacTrainer::SaveState(CheckpointState* st) const {
   obs_stats_.Save(st->mutable_obs_stats());
   st->set_policy_version(version_);
   st->set_updates(updates_);
-  st->clear_rng_state();
-  for (int i = 0; i < 4; ++i) st->add_rng_state(rng_.state()[i]);
+  SaveRng(rng_, st);
   if (config_.sac().save_replay_buffer()) {
     // size, next, owed, then the arrays (recurrent: with the reset masks and states).
     std::string& b = *st->mutable_replay_buffer();
@@ -356,7 +331,7 @@ bool SacTrainer::LoadState(const CheckpointState& st) {
   if (st.obs_size() != obs_size_ || st.act_size() != act_size_ ||
       st.weights_size() != static_cast<int>(Weights().size()) || st.optimizer_size() != adam_size ||
       st.obs_stats().mean_size() != obs_size_ || st.obs_stats().m2_size() != obs_size_ ||
-      st.rng_state_size() != 4 ||
+      st.rng_state_size() != Rng::kStateWords ||
       (st.has_replay_buffer() && st.replay_buffer().size() != replay_bytes))
     return false;
   size_t at = 0;
@@ -373,9 +348,7 @@ bool SacTrainer::LoadState(const CheckpointState& st) {
   obs_stats_.Load(st.obs_stats());
   version_ = st.policy_version();
   updates_ = st.updates();
-  uint64_t r[4];
-  for (int i = 0; i < 4; ++i) r[i] = st.rng_state(i);
-  rng_.set_state(r);
+  LoadRng(st, &rng_);  // its size was checked above
   if (st.has_replay_buffer()) {
     const char* p = st.replay_buffer().data();
     auto get = [&p](void* dst, size_t n) {

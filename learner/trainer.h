@@ -6,6 +6,7 @@
 #include <memory>
 #include <vector>
 
+#include "common/rng.h"
 #include "common/transport.h"
 #include "idl/checkpoint.pb.h"
 #include "idl/train_config.pb.h"
@@ -37,6 +38,15 @@ class Trainer {
   // Every parameter, flattened (tests compare them).
   virtual std::vector<float> Weights() const = 0;
 };
+
+// A coefficient at `progress` in [0, 1] of the run under config.schedule: `base` when
+// CONSTANT, linear from base down to `floor` when LINEAR (nn::ScheduledRate).
+float Scheduled(const TrainConfig& config, float base, double progress, float floor = 0);
+
+// A trainer's generator in a checkpoint's rng_state, and back. LoadRng is false, and leaves
+// rng alone, unless rng_state holds Rng::kStateWords words.
+void SaveRng(const Rng& rng, CheckpointState* state);
+bool LoadRng(const CheckpointState& state, Rng* rng);
 
 // PPO or TPPO (PpoTrainer) or SAC (SacTrainer), per config.algorithm.
 std::unique_ptr<Trainer> MakeTrainer(const TrainConfig& config, int obs_size, int act_size,

@@ -6,3 +6,4 @@ swarm_test(ppo_trainer_test ppo_trainer_test.cpp swarm_learner_lib swarm_actor_l
 swarm_test(learning_test learning_test.cpp swarm_local)
 swarm_test(sac_test sac_test.cpp swarm_learner_lib)
 swarm_test(sac_trainer_test sac_trainer_test.cpp swarm_learner_lib)
+swarm_test(trainer_test trainer_test.cpp swarm_learner_lib)
