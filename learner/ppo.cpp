@@ -54,7 +54,7 @@ PolicyLossTerms TppoPolicyLoss(std::span<const float> logp, std::span<const floa
     approx += (r - 1.0f) - log_ratio;
   }
   t.policy_loss = static_cast<float>(loss * inv_n);
-  t.clip_fraction = rolled_back * inv_n;
+  t.rollback_fraction = rolled_back * inv_n;
   t.approx_kl = static_cast<float>(approx * inv_n);
   return t;
 }

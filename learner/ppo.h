@@ -8,9 +8,10 @@
 namespace swarm {
 
 struct PolicyLossTerms {
-  float policy_loss = 0;    // mean over the batch, to be minimised
-  float clip_fraction = 0;  // PPO: samples whose ratio left [1-eps, 1+eps]; TPPO: rolled back
-  float approx_kl = 0;      // mean of (ratio - 1) - log ratio, an unbiased KL(old||new) estimate
+  float policy_loss = 0;        // mean over the batch, to be minimised
+  float clip_fraction = 0;      // PPO: fraction of samples whose ratio left [1-eps, 1+eps]
+  float rollback_fraction = 0;  // TPPO: fraction of samples rolled back
+  float approx_kl = 0;  // mean of (ratio - 1) - log ratio, an unbiased KL(old||new) estimate
 };
 
 // PPO clipped surrogate (Schulman et al. 2017):

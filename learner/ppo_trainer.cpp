@@ -210,8 +210,8 @@ UpdateStats PpoTrainer::Update(double progress) {
   const int minibatches = Epochs(k, value_var, &s);
   if (minibatches > 0) {
     const float inv = 1.0f / minibatches;
-    for (float* v :
-         {&s.policy_loss, &s.value_loss, &s.entropy, &s.approx_kl, &s.clip_fraction, &s.grad_norm})
+    for (float* v : {&s.policy_loss, &s.value_loss, &s.entropy, &s.approx_kl, &s.clip_fraction,
+                     &s.rollback_fraction, &s.grad_norm})
       *v *= inv;
   }
   ClearBuffer();
@@ -265,6 +265,7 @@ void PpoTrainer::MinibatchStep(const Coefficients& k, float value_var, UpdateSta
   s->entropy += entropy;
   s->approx_kl += terms.approx_kl;
   s->clip_fraction += terms.clip_fraction;
+  s->rollback_fraction += terms.rollback_fraction;
 }
 
 PolicyLossTerms PpoTrainer::PolicyBackward(const Coefficients& k, float* entropy) {

@@ -264,7 +264,7 @@ UpdateStats SacTrainer::Update(double progress) {
     s.policy_loss /= steps, s.value_loss /= steps, s.entropy /= steps;
     s.samples = static_cast<int64_t>(steps) * w_.obs.cols();
   }
-  s.approx_kl = alpha();  // reported in the KL column for SAC: the entropy coefficient
+  s.alpha = alpha();
   ++version_;
   ++updates_;
   return s;

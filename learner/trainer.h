@@ -13,11 +13,21 @@
 
 namespace swarm {
 
+// What one Update measured; means are over its minibatches (SAC: its gradient steps), and a
+// field an algorithm does not measure stays 0.
 struct UpdateStats {
-  float policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
-  float explained_variance = 0, grad_norm = 0, learning_rate = 0;
-  int64_t samples = 0;
-  int skipped_minibatches = 0;  // non-finite loss or gradient: the weights were kept
+  float policy_loss = 0;         // the policy objective, to be minimised
+  float value_loss = 0;          // PPO: the critic's, in the returns' units; SAC: both Q losses
+  float entropy = 0;             // PPO: of the Gaussian, in nats; SAC: -mean logp of its samples
+  float approx_kl = 0;           // PPO, TPPO: mean (ratio - 1) - log ratio, KL(old || new)
+  float clip_fraction = 0;       // PPO: fraction of samples whose ratio left [1-eps, 1+eps]
+  float rollback_fraction = 0;   // TPPO: fraction of samples the rollback term acted on
+  float alpha = 0;               // SAC: the entropy coefficient after the update
+  float explained_variance = 0;  // PPO, TPPO: 1 - Var(R - V) / Var(R), values before the update
+  float grad_norm = 0;           // PPO, TPPO: global gradient norm before clipping
+  float learning_rate = 0;       // the scheduled learning rate of the update
+  int64_t samples = 0;           // samples trained on (SAC: gradient steps x batch)
+  int skipped_minibatches = 0;   // non-finite loss or gradient: the weights were kept
 };
 
 class Trainer {

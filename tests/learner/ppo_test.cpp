@@ -59,7 +59,8 @@ TEST(TppoPolicyLoss, HandComputed) {
   std::vector<float> dlogp(3), dkl(3);
   const PolicyLossTerms t = TppoPolicyLoss(logp, old, adv, kl, 0.1f, 2.0f, dlogp, dkl);
   EXPECT_NEAR(t.policy_loss, -3.1f / 3, 1e-5);
-  EXPECT_NEAR(t.clip_fraction, 1.0f / 3, 1e-6);
+  EXPECT_NEAR(t.rollback_fraction, 1.0f / 3, 1e-6);
+  EXPECT_EQ(t.clip_fraction, 0.0f);
   EXPECT_NEAR(dlogp[0], -0.5f, 1e-5);
   EXPECT_NEAR(dlogp[1], -1.0f / 6, 1e-5);
   EXPECT_NEAR(dlogp[2], -0.5f, 1e-5);

@@ -142,6 +142,28 @@ TEST(PpoTrainer, UpdateMovesPolicyTowardsPositiveAdvantage) {
   for (float w : t.Weights()) ASSERT_TRUE(std::isfinite(w));
 }
 
+TEST(PpoTrainer, PpoReportsClippingAndTppoRollbacks) {
+  // With a KL threshold of 0 TPPO rolls back every sample whose r A >= A (r near 1 early
+  // on: about half of them); PPO clips and never rolls back.
+  TrainConfig tppo = SmallConfig(TPPO);
+  tppo.mutable_ppo()->set_kl_threshold(0);
+  const std::vector<Fragment> fragments = Record(tppo, 1);
+  PpoTrainer t(tppo, ObservationSize(Small()), 3, 1);
+  t.Add(fragments[0]);
+  const UpdateStats ts = t.Update(0);
+  EXPECT_GT(ts.rollback_fraction, 0);
+  EXPECT_LE(ts.rollback_fraction, 1);
+  EXPECT_EQ(ts.clip_fraction, 0);
+  EXPECT_GE(ts.approx_kl, 0);
+  EXPECT_EQ(ts.alpha, 0);
+  PpoTrainer p(SmallConfig(PPO), ObservationSize(Small()), 3, 1);
+  p.Add(fragments[0]);
+  const UpdateStats ps = p.Update(0);
+  EXPECT_EQ(ps.rollback_fraction, 0);
+  EXPECT_GE(ps.clip_fraction, 0);
+  EXPECT_EQ(ps.alpha, 0);
+}
+
 TEST(PpoTrainer, NormalizedValuesFitLargeReturnsInAFewUpdates) {
   // Returns in the thousands, as a long episode's: with normalize_values the critic learns
   // them in units of their running mean and deviation and has the level at once; without

@@ -109,6 +109,25 @@ TEST(SacTrainer, GradientStepsDoNotAllocate) {
   EXPECT_LT(one, 32) << "fewer than one malloc per gradient step";
 }
 
+TEST(SacTrainer, UpdateReportsTheEntropyCoefficientAsAlpha) {
+  TrainConfig c;
+  c.set_algorithm(SAC);
+  c.mutable_network()->add_hidden(16);
+  c.set_batch_size(64);
+  c.set_buffer_size(1000);
+  c.mutable_sac()->set_steps_per_update(32);
+  c.mutable_sac()->set_updates_per_step(1);
+  SacTrainer t(c, kObs, kAct, 1);
+  t.Add(Synthetic(3));
+  const UpdateStats s = t.Update(0);
+  ASSERT_GT(s.samples, 0);
+  EXPECT_EQ(s.alpha, t.alpha());
+  EXPECT_NE(s.alpha, c.sac().init_entropy_coef());  // after the update's steps
+  EXPECT_EQ(s.approx_kl, 0.0f);                     // SAC measures no KL
+  EXPECT_EQ(s.clip_fraction, 0.0f);
+  EXPECT_EQ(s.rollback_fraction, 0.0f);
+}
+
 }  // namespace
 }  // namespace swarm
 
