@@ -33,6 +33,7 @@ class Mlp {
   void Infer(const Matrix& x, Matrix* y);
 
   void Register(ParameterSet* params);
+  int in() const { return layers_.front().in(); }
   int out() const { return layers_.back().out(); }
   const std::vector<Dense>& layers() const { return layers_; }
   std::vector<Dense>& layers() { return layers_; }
