@@ -18,6 +18,16 @@ class Checker : public FieldChecker {
     InRange(path + ".y", p.y(), 0, arena);
     InRange(path + ".z", p.z(), 0, arena);
   }
+  // A spawn box `path` (agents.spawn_box, targets.spawn_box): inside the arena, min <= max.
+  void CheckSpawnBox(const std::string& path, const Box& box, float arena) const {
+    Inside(path + ".min", box.min(), arena);
+    Inside(path + ".max", box.max(), arena);
+    for (const char* k : {"x", "y", "z"}) {
+      const int i = k[0] - 'x';
+      if (ToVec(box.min())[i] > ToVec(box.max())[i])
+        Fail(path + ".max." + k, std::string("must be >= spawn_box.min.") + k);
+    }
+  }
   void CheckMotion(const std::string& path, const Motion& m, float arena) const {
     if (m.pattern() == Motion::STATIC) return;
     Positive(path + ".speed", m.speed());
@@ -29,6 +39,134 @@ class Checker : public FieldChecker {
       Inside(path + ".waypoints[" + std::to_string(i) + "]", m.waypoints(i), arena);
   }
 };
+
+void CheckPhysics(const Checker& c, const Physics& p) {
+  c.Positive("physics.time_step", p.time_step());
+  c.NonNegative("physics.gravity", p.gravity());
+  c.InRange("physics.linear_drag", p.linear_drag(), 0, 0.99);
+  c.InRange("physics.angular_drag", p.angular_drag(), 0, 0.99);
+}
+
+void CheckAgents(const Checker& c, const Agents& a, float arena) {
+  c.InRange("agents.count", a.count(), 1, 4096);
+  c.Positive("agents.radius", a.radius());
+  c.Positive("agents.mass", a.mass());
+  c.Positive("agents.max_speed", a.max_speed());
+  c.Positive("agents.max_acceleration", a.max_acceleration());
+  c.Positive("agents.velocity_time_constant", a.velocity_time_constant());
+  if (a.has_spawn_box()) c.CheckSpawnBox("agents.spawn_box", a.spawn_box(), arena);
+}
+
+void CheckSensing(const Checker& c, const Sensing& sen) {
+  c.Positive("sensing.safe_distance", sen.safe_distance());
+  c.Positive("sensing.comm_radius", sen.comm_radius());
+  if (sen.comm_radius() <= sen.safe_distance())
+    c.Fail("sensing.comm_radius", "must exceed sensing.safe_distance (" +
+                                      Checker::Str(sen.safe_distance()) + "), got " +
+                                      Checker::Str(sen.comm_radius()));
+  c.InRange("sensing.histogram_bins", sen.histogram_bins(), 1, 1024);
+  c.InRange("sensing.tof_sensors", sen.tof_sensors(), 0, 1024);
+  c.InRange("sensing.nearest_neighbours", sen.nearest_neighbours(), 0, kMaxNearestNeighbours);
+  c.Positive("sensing.sensor_range", sen.sensor_range());
+}
+
+void CheckObstacle(const Checker& c, const std::string& path, const Obstacle& o, float arena) {
+  if (!o.has_size()) c.Fail(path + ".size", "is required");
+  c.Positive(path + ".size.x", o.size().x());
+  if (o.shape() != SPHERE) c.Positive(path + ".size.z", o.size().z());
+  if (o.shape() == BOX) c.Positive(path + ".size.y", o.size().y());
+  c.Inside(path + ".center", o.center(), arena);
+  c.CheckMotion(path + ".motion", o.motion(), arena);
+}
+
+void CheckRandomObstacles(const Checker& c, const RandomObstacles& r, float arena) {
+  c.NonNegative("random_obstacles.count", r.count());
+  c.Positive("random_obstacles.min_size", r.min_size());
+  if (r.max_size() < r.min_size())
+    c.Fail("random_obstacles.max_size", "must be >= min_size (" + Checker::Str(r.min_size()) +
+                                            "), got " + Checker::Str(r.max_size()));
+  c.InRange("random_obstacles.moving_fraction", r.moving_fraction(), 0, 1);
+  c.CheckMotion("random_obstacles.motion", r.motion(), arena);
+}
+
+// targets.placed[i]: its motion, and its position inside the arena and outside every static
+// explicit obstacle.
+void CheckPlacedTarget(const Checker& c, const Scenario& s, int i) {
+  const std::string path = "targets.placed[" + std::to_string(i) + "]";
+  const Target& tg = s.targets().placed(i);
+  const float arena = s.arena_size();
+  c.CheckMotion(path + ".motion", tg.motion(), arena);
+  if (!tg.has_position()) return;
+  c.Inside(path + ".position", tg.position(), arena);
+  for (int j = 0; j < s.obstacles_size(); ++j) {
+    const Obstacle& o = s.obstacles(j);
+    if (o.motion().pattern() != Motion::STATIC) continue;
+    const ShapeGeom g = MakeShape(o.shape(), ToVec(o.center()), ToVec(o.size()));
+    if (DistanceToShape(g, ToVec(tg.position())) <= 0)
+      c.Fail(path + ".position", "lies inside obstacles[" + std::to_string(j) + "]");
+  }
+}
+
+void CheckTargets(const Checker& c, const Scenario& s) {
+  const Targets& t = s.targets();
+  const float arena = s.arena_size();
+  c.InRange("targets.count", t.count(), 1, 256);
+  if (t.placed_size() > t.count())
+    c.Fail("targets.count", "is " + std::to_string(t.count()) + " but " +
+                                std::to_string(t.placed_size()) + " targets are placed");
+  c.CheckMotion("targets.motion", t.motion(), arena);
+  if (t.has_spawn_box()) c.CheckSpawnBox("targets.spawn_box", t.spawn_box(), arena);
+  if (t.random_tick().enabled()) {
+    c.Positive("targets.random_tick.period", t.random_tick().period());
+    c.InRange("targets.random_tick.threshold", t.random_tick().threshold(), 0, 1);
+  }
+  for (int i = 0; i < t.placed_size(); ++i) CheckPlacedTarget(c, s, i);
+}
+
+void CheckVoxels(const Checker& c, const Scenario& s) {
+  c.NonNegative("voxel_size", s.voxel_size());
+  const float arena = s.arena_size(), voxel = EffectiveVoxelSize(s);
+  if (arena / voxel > 400)
+    c.Fail("voxel_size", "gives " + Checker::Str(std::ceil(arena / voxel)) +
+                             " voxels per axis; at most 400 are allowed");
+}
+
+void CheckIslands(const Checker& c, const Islands& isl) {
+  c.Positive("islands.cluster_distance", isl.cluster_distance());
+  c.Positive("islands.reassign_period", isl.reassign_period());
+  c.InRange("islands.hysteresis", isl.hysteresis(), 0, 1);
+  c.NonNegative("islands.cost_staleness", isl.cost_staleness());
+  if (isl.cost_horizon() <= isl.cluster_distance())
+    c.Fail("islands.cost_horizon", "must exceed islands.cluster_distance (" +
+                                       Checker::Str(isl.cluster_distance()) + "), got " +
+                                       Checker::Str(isl.cost_horizon()));
+}
+
+// Free space: the explicit static obstacles, inflated by the drone radius, must leave room
+// for every agent (one drone-diameter cube each) inside the spawn region.
+void CheckFreeSpace(const Checker& c, const Scenario& s) {
+  const Agents& a = s.agents();
+  const float arena = s.arena_size(), voxel = EffectiveVoxelSize(s);
+  VoxelGrid grid(arena, voxel);
+  for (const Obstacle& o : s.obstacles())
+    if (o.motion().pattern() == Motion::STATIC)
+      grid.Block(MakeShape(o.shape(), ToVec(o.center()), ToVec(o.size())), a.radius());
+  const Vec3f lo = a.has_spawn_box() ? ToVec(a.spawn_box().min()) : Vec3f{};
+  const Vec3f hi = a.has_spawn_box() ? ToVec(a.spawn_box().max()) : Vec3f{arena, arena, arena};
+  int64_t free_voxels = 0;
+  for (int v = 0; v < grid.size(); ++v) {
+    if (grid.blocked(v)) continue;
+    const Vec3f p = grid.CenterOf(v);
+    if (p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y && p.z >= lo.z && p.z <= hi.z)
+      ++free_voxels;
+  }
+  const double free_volume = free_voxels * std::pow(voxel, 3.0);
+  const double needed = a.count() * std::pow(2.0 * a.radius(), 3.0);
+  if (free_volume < needed)
+    c.Fail("agents.count", std::to_string(a.count()) + " agents need " + Checker::Str(needed) +
+                               " units^3 of free space but the spawn region has " +
+                               Checker::Str(free_volume));
+}
 
 }  // namespace
 
@@ -52,132 +190,18 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   const Checker c(file);
   const float arena = s.arena_size();
   c.Positive("arena_size", arena);
-  c.Positive("physics.time_step", s.physics().time_step());
-  c.NonNegative("physics.gravity", s.physics().gravity());
-  c.InRange("physics.linear_drag", s.physics().linear_drag(), 0, 0.99);
-  c.InRange("physics.angular_drag", s.physics().angular_drag(), 0, 0.99);
-
-  const Agents& a = s.agents();
-  c.InRange("agents.count", a.count(), 1, 4096);
-  c.Positive("agents.radius", a.radius());
-  c.Positive("agents.mass", a.mass());
-  c.Positive("agents.max_speed", a.max_speed());
-  c.Positive("agents.max_acceleration", a.max_acceleration());
-  c.Positive("agents.velocity_time_constant", a.velocity_time_constant());
-  if (a.has_spawn_box()) {
-    c.Inside("agents.spawn_box.min", a.spawn_box().min(), arena);
-    c.Inside("agents.spawn_box.max", a.spawn_box().max(), arena);
-    for (const char* k : {"x", "y", "z"}) {
-      const int i = k[0] - 'x';
-      if (ToVec(a.spawn_box().min())[i] > ToVec(a.spawn_box().max())[i])
-        c.Fail(std::string("agents.spawn_box.max.") + k,
-               std::string("must be >= spawn_box.min.") + k);
-    }
-  }
-
-  const Sensing& sen = s.sensing();
-  c.Positive("sensing.safe_distance", sen.safe_distance());
-  c.Positive("sensing.comm_radius", sen.comm_radius());
-  if (sen.comm_radius() <= sen.safe_distance())
-    c.Fail("sensing.comm_radius", "must exceed sensing.safe_distance (" +
-                                      Checker::Str(sen.safe_distance()) + "), got " +
-                                      Checker::Str(sen.comm_radius()));
-  c.InRange("sensing.histogram_bins", sen.histogram_bins(), 1, 1024);
-  c.InRange("sensing.tof_sensors", sen.tof_sensors(), 0, 1024);
-  c.InRange("sensing.nearest_neighbours", sen.nearest_neighbours(), 0, kMaxNearestNeighbours);
-  c.Positive("sensing.sensor_range", sen.sensor_range());
-
-  for (int i = 0; i < s.obstacles_size(); ++i) {
-    const std::string path = "obstacles[" + std::to_string(i) + "]";
-    const Obstacle& o = s.obstacles(i);
-    if (!o.has_size()) c.Fail(path + ".size", "is required");
-    c.Positive(path + ".size.x", o.size().x());
-    if (o.shape() != SPHERE) c.Positive(path + ".size.z", o.size().z());
-    if (o.shape() == BOX) c.Positive(path + ".size.y", o.size().y());
-    c.Inside(path + ".center", o.center(), arena);
-    c.CheckMotion(path + ".motion", o.motion(), arena);
-  }
-  const RandomObstacles& r = s.random_obstacles();
-  c.NonNegative("random_obstacles.count", r.count());
-  c.Positive("random_obstacles.min_size", r.min_size());
-  if (r.max_size() < r.min_size())
-    c.Fail("random_obstacles.max_size", "must be >= min_size (" + Checker::Str(r.min_size()) +
-                                            "), got " + Checker::Str(r.max_size()));
-  c.InRange("random_obstacles.moving_fraction", r.moving_fraction(), 0, 1);
-  c.CheckMotion("random_obstacles.motion", r.motion(), arena);
-
-  const Targets& t = s.targets();
-  c.InRange("targets.count", t.count(), 1, 256);
-  if (t.placed_size() > t.count())
-    c.Fail("targets.count", "is " + std::to_string(t.count()) + " but " +
-                                std::to_string(t.placed_size()) + " targets are placed");
-  c.CheckMotion("targets.motion", t.motion(), arena);
-  if (t.has_spawn_box()) {
-    c.Inside("targets.spawn_box.min", t.spawn_box().min(), arena);
-    c.Inside("targets.spawn_box.max", t.spawn_box().max(), arena);
-    for (const char* k : {"x", "y", "z"}) {
-      const int i = k[0] - 'x';
-      if (ToVec(t.spawn_box().min())[i] > ToVec(t.spawn_box().max())[i])
-        c.Fail(std::string("targets.spawn_box.max.") + k,
-               std::string("must be >= spawn_box.min.") + k);
-    }
-  }
-  if (t.random_tick().enabled()) {
-    c.Positive("targets.random_tick.period", t.random_tick().period());
-    c.InRange("targets.random_tick.threshold", t.random_tick().threshold(), 0, 1);
-  }
-  for (int i = 0; i < t.placed_size(); ++i) {
-    const std::string path = "targets.placed[" + std::to_string(i) + "]";
-    const Target& tg = t.placed(i);
-    c.CheckMotion(path + ".motion", tg.motion(), arena);
-    if (!tg.has_position()) continue;
-    c.Inside(path + ".position", tg.position(), arena);
-    for (int j = 0; j < s.obstacles_size(); ++j) {
-      const Obstacle& o = s.obstacles(j);
-      if (o.motion().pattern() != Motion::STATIC) continue;
-      const ShapeGeom g = MakeShape(o.shape(), ToVec(o.center()), ToVec(o.size()));
-      if (DistanceToShape(g, ToVec(tg.position())) <= 0)
-        c.Fail(path + ".position", "lies inside obstacles[" + std::to_string(j) + "]");
-    }
-  }
-
+  CheckPhysics(c, s.physics());
+  CheckAgents(c, s.agents(), arena);
+  CheckSensing(c, s.sensing());
+  for (int i = 0; i < s.obstacles_size(); ++i)
+    CheckObstacle(c, "obstacles[" + std::to_string(i) + "]", s.obstacles(i), arena);
+  CheckRandomObstacles(c, s.random_obstacles(), arena);
+  CheckTargets(c, s);
   c.Positive("episode_steps", s.episode_steps());
-  c.NonNegative("voxel_size", s.voxel_size());
-  const float voxel = EffectiveVoxelSize(s);
-  if (arena / voxel > 400)
-    c.Fail("voxel_size", "gives " + Checker::Str(std::ceil(arena / voxel)) +
-                             " voxels per axis; at most 400 are allowed");
-  c.Positive("islands.cluster_distance", s.islands().cluster_distance());
-  c.Positive("islands.reassign_period", s.islands().reassign_period());
-  c.InRange("islands.hysteresis", s.islands().hysteresis(), 0, 1);
-  c.NonNegative("islands.cost_staleness", s.islands().cost_staleness());
-  if (s.islands().cost_horizon() <= s.islands().cluster_distance())
-    c.Fail("islands.cost_horizon", "must exceed islands.cluster_distance (" +
-                                       Checker::Str(s.islands().cluster_distance()) + "), got " +
-                                       Checker::Str(s.islands().cost_horizon()));
+  CheckVoxels(c, s);
+  CheckIslands(c, s.islands());
   c.NonNegative("rewards.multi_swarm_weight", s.rewards().multi_swarm_weight());
-
-  // Free space: the explicit static obstacles, inflated by the drone radius, must leave room
-  // for every agent (one drone-diameter cube each) inside the spawn region.
-  VoxelGrid grid(arena, voxel);
-  for (const Obstacle& o : s.obstacles())
-    if (o.motion().pattern() == Motion::STATIC)
-      grid.Block(MakeShape(o.shape(), ToVec(o.center()), ToVec(o.size())), a.radius());
-  const Vec3f lo = a.has_spawn_box() ? ToVec(a.spawn_box().min()) : Vec3f{};
-  const Vec3f hi = a.has_spawn_box() ? ToVec(a.spawn_box().max()) : Vec3f{arena, arena, arena};
-  int64_t free_voxels = 0;
-  for (int v = 0; v < grid.size(); ++v) {
-    if (grid.blocked(v)) continue;
-    const Vec3f p = grid.CenterOf(v);
-    if (p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y && p.z >= lo.z && p.z <= hi.z)
-      ++free_voxels;
-  }
-  const double free_volume = free_voxels * std::pow(voxel, 3.0);
-  const double needed = a.count() * std::pow(2.0 * a.radius(), 3.0);
-  if (free_volume < needed)
-    c.Fail("agents.count", std::to_string(a.count()) + " agents need " + Checker::Str(needed) +
-                               " units^3 of free space but the spawn region has " +
-                               Checker::Str(free_volume));
+  CheckFreeSpace(c, s);
 }
 
 }  // namespace swarm
