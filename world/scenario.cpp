@@ -6,6 +6,7 @@
 #include "world/geodesic.h"
 #include "world/geometry.h"
 #include "world/sensing.h"
+#include "world/world_model.h"
 
 namespace swarm {
 namespace {
@@ -174,10 +175,7 @@ float EffectiveVoxelSize(const Scenario& s) {
   return s.voxel_size() > 0 ? s.voxel_size() : s.arena_size() / 50.0f;
 }
 
-int ObservationSize(const Scenario& s) {
-  return 3 + 1 + 3 * s.sensing().histogram_bins() + s.sensing().tof_sensors() + 3 +
-         3 * s.sensing().nearest_neighbours();
-}
+int ObservationSize(const Scenario& s) { return ObservationLayout(s).size; }
 
 Scenario LoadScenario(const std::string& path) {
   Scenario scenario;

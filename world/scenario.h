@@ -17,7 +17,8 @@ void ValidateScenario(const Scenario& scenario, const TextProtoFile* file);
 // Voxel edge actually used: voxel_size, or arena_size / 50 when it is 0.
 float EffectiveVoxelSize(const Scenario& scenario);
 
-// Observation length per agent: P (3), sigmoid code (1), HVC (3 K), ToF (J), velocity (3).
+// Observation length per agent: P (3), sigmoid code (1), HVC (3 K), ToF (J), velocity (3),
+// nearest-neighbour offsets (3 N); the size of ObservationLayout (world/world_model.h).
 int ObservationSize(const Scenario& scenario);
 
 }  // namespace swarm

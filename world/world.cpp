@@ -26,15 +26,6 @@ Vec3f Clamp(const Vec3f& p, const Vec3f& lo, const Vec3f& hi) {
 
 }  // namespace
 
-// Moves an obstacle or a target along its Motion.
-struct World::Mover {
-  Motion motion;
-  Vec3f start, axis, goal;
-  int waypoint = 0, dwell = 0;
-
-  bool moving() const { return motion.pattern() != Motion::STATIC; }
-};
-
 struct World::Bullet {
   btDefaultCollisionConfiguration config;
   btCollisionDispatcher dispatcher{&config};
@@ -61,68 +52,15 @@ struct World::Bullet {
 };
 
 World::World(const Scenario& scenario, uint64_t seed)
-    : scenario_(scenario), seed_(seed), rng_(seed), bullet_(std::make_unique<Bullet>()) {
-  num_agents_ = scenario.agents().count();
-  obs_size_ = ObservationSize(scenario);
-  arena_ = scenario.arena_size();
-  dt_ = scenario.physics().time_step();
-  radius_ = scenario.agents().radius();
-  ds_ = scenario.sensing().safe_distance();
-  dc_ = scenario.sensing().comm_radius();
-  sensor_range_ = scenario.sensing().sensor_range();
-  bins_ = scenario.sensing().histogram_bins();
-  tof_count_ = scenario.sensing().tof_sensors();
-  neighbours_ = scenario.sensing().nearest_neighbours();
-  tof_dirs_ = TofDirections(tof_count_);
-  if (scenario.agents().has_spawn_box()) {
-    spawn_lo_ = ToVec(scenario.agents().spawn_box().min());
-    spawn_hi_ = ToVec(scenario.agents().spawn_box().max());
-  } else {
-    spawn_lo_ = {0, 0, 0};
-    spawn_hi_ = {arena_, arena_, arena_};
-  }
-  target_lo_ = {0, 0, 0};
-  target_hi_ = {arena_, arena_, arena_};
-  if (scenario.targets().has_spawn_box()) {
-    target_lo_ = ToVec(scenario.targets().spawn_box().min());
-    target_hi_ = ToVec(scenario.targets().spawn_box().max());
-  }
-  grid_ = VoxelGrid(arena_, EffectiveVoxelSize(scenario));
-  cost_grid_ = VoxelGrid(arena_, 2 * EffectiveVoxelSize(scenario));
-
-  const int n = num_agents_;
-  const int t = scenario.targets().count();
-  agent_pos_.resize(n);
-  agent_vel_.resize(n);
-  target_dir_.resize(n);
-  target_dist_.resize(n);
-  tof_.resize(static_cast<size_t>(n) * tof_count_);
-  agent_target_.assign(n, 0);
-  agent_cluster_.assign(n, 0);
-  component_.resize(n);
-  roots_.resize(n);
-  scratch_.resize(std::max(n, t));
-  touching_obstacle_.resize(n);
-  touching_agent_.resize(n);
-  prev_touching_agent_.resize(n);
-  outside_.resize(n);
-  target_pos_.resize(t);
-  target_cluster_.assign(t, 0);
-  prev_target_cluster_.assign(t, -1);
-  quota_.resize(t);
-  slot_cluster_.resize(n);
-  cost_.resize(static_cast<size_t>(n) * n);
-  nav_fields_.resize(t);
-  cost_fields_.resize(t);
-  if (scenario.distance() == GEODESIC)
-    for (int i = 0; i < t; ++i) nav_fields_[i].Prepare(grid_), cost_fields_[i].Prepare(cost_grid_);
-  for (auto* v :
-       {&terms_.navigation, &terms_.organisation, &terms_.safety, &terms_.swarm, &terms_.penalty})
-    v->assign(n, 0);
-
+    : model_(scenario),
+      seed_(seed),
+      state_(model_, seed),
+      scratch_(model_),
+      bullet_(std::make_unique<Bullet>()) {
+  const int n = model_.num_agents;
   btDiscreteDynamicsWorld& w = bullet_->world;
   w.setGravity({0, 0, -scenario.physics().gravity()});
-  bullet_->agent_shape = std::make_unique<btSphereShape>(radius_);
+  bullet_->agent_shape = std::make_unique<btSphereShape>(model_.radius);
   btVector3 inertia(0, 0, 0);
   const float mass = scenario.agents().mass();
   bullet_->agent_shape->calculateLocalInertia(mass, inertia);
@@ -147,13 +85,13 @@ World::~World() = default;
 
 void World::BuildObstacles() {
   bullet_->ClearObstacles();
-  obstacle_movers_.clear();
-  obstacle_geom_.clear();
-  grid_.Clear();
-  cost_grid_.Clear();
+  state_.obstacle_movers.clear();
+  state_.obstacle_geom.clear();
+  state_.grid.Clear();
+  state_.cost_grid.Clear();
   // Fixed random obstacles are drawn the same at every reset, from the world's seed.
   Rng fixed_rng(seed_ ^ 0x6f627374ULL);
-  Rng& rng = scenario_.random_obstacles().fixed() ? fixed_rng : rng_;
+  Rng& rng = model_.scenario.random_obstacles().fixed() ? fixed_rng : state_.rng;
   auto add = [&](Shape shape, const Vec3f& center, const Vec3f& size, const Motion& motion) {
     const ShapeGeom g = MakeShape(shape, center, size);
     std::unique_ptr<btCollisionShape> s;
@@ -177,26 +115,26 @@ void World::BuildObstacles() {
       body->setActivationState(DISABLE_DEACTIVATION);
       if (Norm(m.axis) == 0) m.axis = {1, 0, 0};
     } else {
-      grid_.Block(g, radius_);
-      cost_grid_.Block(g, radius_);
+      state_.grid.Block(g, model_.radius);
+      state_.cost_grid.Block(g, model_.radius);
     }
     bullet_->world.addRigidBody(body.get(), kObstacleGroup, kAgentGroup);
     bullet_->obstacle_shapes.push_back(std::move(s));
     bullet_->obstacles.push_back(std::move(body));
-    obstacle_movers_.push_back(m);
-    obstacle_geom_.push_back(g);
+    state_.obstacle_movers.push_back(m);
+    state_.obstacle_geom.push_back(g);
   };
-  for (const Obstacle& o : scenario_.obstacles())
+  for (const Obstacle& o : model_.scenario.obstacles())
     add(o.shape(), ToVec(o.center()), ToVec(o.size()), o.motion());
-  const RandomObstacles& r = scenario_.random_obstacles();
+  const RandomObstacles& r = model_.scenario.random_obstacles();
   for (int i = 0; i < r.count(); ++i) {
     const Shape shape = r.shapes_size() == 0 ? BOX : r.shapes(rng.Below(r.shapes_size()));
     Vec3f size{static_cast<float>(rng.Uniform(r.min_size(), r.max_size())),
                static_cast<float>(rng.Uniform(r.min_size(), r.max_size())),
                static_cast<float>(rng.Uniform(r.min_size(), r.max_size()))};
-    const Vec3f center{static_cast<float>(rng.Uniform(0, arena_)),
-                       static_cast<float>(rng.Uniform(0, arena_)),
-                       static_cast<float>(rng.Uniform(0, arena_))};
+    const Vec3f center{static_cast<float>(rng.Uniform(0, model_.arena)),
+                       static_cast<float>(rng.Uniform(0, model_.arena)),
+                       static_cast<float>(rng.Uniform(0, model_.arena))};
     Motion motion;
     if (rng.Uniform() < r.moving_fraction()) {
       motion = r.motion();
@@ -217,27 +155,28 @@ Vec3f World::RandomFreePosition(const Vec3f& lo, const Vec3f& hi, float clearanc
                                 bool check_agents, int skip_agent) {
   Vec3f p;
   for (int attempt = 0; attempt < 500; ++attempt) {
-    p = {static_cast<float>(rng_.Uniform(lo.x, hi.x)), static_cast<float>(rng_.Uniform(lo.y, hi.y)),
-         static_cast<float>(rng_.Uniform(lo.z, hi.z))};
+    p = {static_cast<float>(state_.rng.Uniform(lo.x, hi.x)),
+         static_cast<float>(state_.rng.Uniform(lo.y, hi.y)),
+         static_cast<float>(state_.rng.Uniform(lo.z, hi.z))};
     bool free = true;
-    for (const ShapeGeom& g : obstacle_geom_)
+    for (const ShapeGeom& g : state_.obstacle_geom)
       if (DistanceToShape(g, p) < clearance) {
         free = false;
         break;
       }
     if (free && check_agents)
-      for (int a = 0; a < num_agents_ && free; ++a)
-        if (a != skip_agent && Distance(agent_pos_[a], p) < 2 * radius_ + 0.1f) free = false;
+      for (int a = 0; a < model_.num_agents && free; ++a)
+        if (a != skip_agent && Distance(state_.agent_pos[a], p) < 2 * model_.radius + 0.1f)
+          free = false;
     if (free) return p;
   }
-  ++spawn_failures_;
+  ++state_.spawn_failures;
   return p;
 }
 
 void World::PlaceTargets() {
-  const Targets& t = scenario_.targets();
-  target_movers_.clear();
-  targets_.clear();
+  const Targets& t = model_.scenario.targets();
+  state_.target_movers.clear();
   for (int i = 0; i < t.count(); ++i) {
     const bool placed = i < t.placed_size();
     const Motion& motion = placed ? t.placed(i).motion() : t.motion();
@@ -245,29 +184,29 @@ void World::PlaceTargets() {
     if (placed && t.placed(i).has_position())
       p = ToVec(t.placed(i).position());
     else
-      p = RandomFreePosition(target_lo_, target_hi_, radius_ + 0.5f, false, -1);
+      p = RandomFreePosition(model_.target_lo, model_.target_hi, model_.radius + 0.5f, false, -1);
     Mover m{motion, p, Normalized(ToVec(motion.axis())), p};
     if (Norm(m.axis) == 0) m.axis = {1, 0, 0};
-    target_movers_.push_back(m);
-    targets_.push_back({p});
-    target_pos_[i] = p;
+    state_.target_movers.push_back(m);
+    state_.target_pos[i] = p;
   }
 }
 
 void World::Reset() {
-  step_ = 0;
+  state_.step = 0;
   BuildObstacles();
   PlaceTargets();
-  for (int a = 0; a < num_agents_; ++a) agent_pos_[a] = Vec3f{-1e6f, -1e6f, -1e6f};
-  for (int a = 0; a < num_agents_; ++a) {
-    agent_pos_[a] = RandomFreePosition(spawn_lo_, spawn_hi_, radius_ + 0.1f, true, a);
-    SetAgentPosition(a, agent_pos_[a]);
+  for (int a = 0; a < model_.num_agents; ++a) state_.agent_pos[a] = Vec3f{-1e6f, -1e6f, -1e6f};
+  for (int a = 0; a < model_.num_agents; ++a) {
+    state_.agent_pos[a] =
+        RandomFreePosition(model_.spawn_lo, model_.spawn_hi, model_.radius + 0.1f, true, a);
+    SetAgentPosition(a, state_.agent_pos[a]);
   }
-  std::fill(prev_touching_agent_.begin(), prev_touching_agent_.end(), 0);
-  std::fill(prev_target_cluster_.begin(), prev_target_cluster_.end(), -1);
-  events_ = {};
-  for (GeodesicField& f : nav_fields_) f.Invalidate();
-  for (GeodesicField& f : cost_fields_) f.Invalidate();
+  std::fill(state_.prev_touching_agent.begin(), state_.prev_touching_agent.end(), 0);
+  std::fill(state_.prev_target_cluster.begin(), state_.prev_target_cluster.end(), -1);
+  state_.events = {};
+  for (GeodesicField& f : state_.nav_fields) f.Invalidate();
+  for (GeodesicField& f : state_.cost_fields) f.Invalidate();
   AssignIslands(true);
   SenseAll();
   ComputeRewards();
@@ -283,15 +222,14 @@ void World::SetAgentPosition(int agent, const Vec3f& p) {
   body->setLinearVelocity({0, 0, 0});
   body->setAngularVelocity({0, 0, 0});
   body->clearForces();
-  agent_pos_[agent] = p;
-  agent_vel_[agent] = {};
+  state_.agent_pos[agent] = p;
+  state_.agent_vel[agent] = {};
 }
 
 void World::SetTargetPosition(int target, const Vec3f& p) {
-  targets_[target].position = p;
-  target_pos_[target] = p;
-  target_movers_[target].start = p;
-  target_movers_[target].goal = p;
+  state_.target_pos[target] = p;
+  state_.target_movers[target].start = p;
+  state_.target_movers[target].goal = p;
 }
 
 void World::Sense() {
@@ -301,8 +239,8 @@ void World::Sense() {
 }
 
 void World::MoveTargetsAndObstacles() {
-  const float t = step_ * dt_;
-  const Vec3f lo{0, 0, 0}, hi{arena_, arena_, arena_};
+  const float t = state_.step * model_.dt;
+  const Vec3f lo{0, 0, 0}, hi{model_.arena, model_.arena, model_.arena};
   auto advance = [&](Mover& m, const Vec3f& current, bool target) -> Vec3f {
     const Motion& mo = m.motion;
     switch (mo.pattern()) {
@@ -320,7 +258,7 @@ void World::MoveTargetsAndObstacles() {
                                ? ToVec(mo.waypoints(m.waypoint % mo.waypoints_size()))
                                : m.goal;
         const Vec3f d = goal - current;
-        const float len = Norm(d), stride = mo.speed() * dt_;
+        const float len = Norm(d), stride = mo.speed() * model_.dt;
         if (len > stride) return current + d * (stride / len);
         m.dwell = mo.dwell_steps();
         if (mo.pattern() == Motion::WAYPOINTS) {
@@ -328,8 +266,8 @@ void World::MoveTargetsAndObstacles() {
         } else {
           // Next random goal that is reachable in a straight line.
           for (int tries = 0; tries < 20; ++tries) {
-            const Vec3f g = RandomFreePosition(lo, hi, radius_ + 0.5f, false, -1);
-            if (!target || grid_.LineOfSight(goal, g)) {
+            const Vec3f g = RandomFreePosition(lo, hi, model_.radius + 0.5f, false, -1);
+            if (!target || state_.grid.LineOfSight(goal, g)) {
               m.goal = g;
               break;
             }
@@ -342,54 +280,53 @@ void World::MoveTargetsAndObstacles() {
         return current;
     }
   };
-  for (size_t i = 0; i < obstacle_movers_.size(); ++i) {
-    Mover& m = obstacle_movers_[i];
+  for (size_t i = 0; i < state_.obstacle_movers.size(); ++i) {
+    Mover& m = state_.obstacle_movers[i];
     if (!m.moving()) continue;
-    obstacle_geom_[i].center = advance(m, obstacle_geom_[i].center, false);
+    state_.obstacle_geom[i].center = advance(m, state_.obstacle_geom[i].center, false);
     btTransform tr;
     tr.setIdentity();
-    tr.setOrigin(Bt(obstacle_geom_[i].center));
+    tr.setOrigin(Bt(state_.obstacle_geom[i].center));
     bullet_->obstacles[i]->getMotionState()->setWorldTransform(tr);
   }
-  const RandomTick& tick = scenario_.targets().random_tick();
-  for (size_t i = 0; i < targets_.size(); ++i) {
-    Vec3f p = advance(target_movers_[i], targets_[i].position, true);
+  const RandomTick& tick = model_.scenario.targets().random_tick();
+  for (size_t i = 0; i < state_.target_pos.size(); ++i) {
+    Vec3f p = advance(state_.target_movers[i], state_.target_pos[i], true);
     // Section III.A: the random tick relocates a target every `period` ticks when a uniform
     // draw exceeds the threshold.
-    if (tick.enabled() && step_ > 0 && step_ % tick.period() == 0 &&
-        rng_.Uniform() > tick.threshold()) {
-      p = RandomFreePosition(target_lo_, target_hi_, radius_ + 0.5f, false, -1);
-      target_movers_[i].start = p;
-      target_movers_[i].goal = p;
+    if (tick.enabled() && state_.step > 0 && state_.step % tick.period() == 0 &&
+        state_.rng.Uniform() > tick.threshold()) {
+      p = RandomFreePosition(model_.target_lo, model_.target_hi, model_.radius + 0.5f, false, -1);
+      state_.target_movers[i].start = p;
+      state_.target_movers[i].goal = p;
     }
-    targets_[i].position = p;
-    target_pos_[i] = p;
+    state_.target_pos[i] = p;
   }
 }
 
 GeodesicField& World::Field(int target, bool navigation, float tolerance) {
-  const Vec3f goal = target_pos_[target];
-  GeodesicField& f = navigation ? nav_fields_[target] : cost_fields_[target];
+  const Vec3f goal = state_.target_pos[target];
+  GeodesicField& f = navigation ? state_.nav_fields[target] : state_.cost_fields[target];
   if (!f.valid() || Distance(goal, f.source()) > tolerance) {
-    f.Start(navigation ? grid_ : cost_grid_, goal);
-    ++geodesic_updates_;
+    f.Start(navigation ? state_.grid : state_.cost_grid, goal);
+    ++state_.geodesic_updates;
   }
   return f;
 }
 
 float World::DistanceToTarget(const Vec3f& p, int target, Vec3f* direction) {
-  const Vec3f goal = target_pos_[target];
-  if (scenario_.distance() == GEODESIC) {
+  const Vec3f goal = state_.target_pos[target];
+  if (model_.scenario.distance() == GEODESIC) {
     const auto start = std::chrono::steady_clock::now();
     float d = -1;
-    if (!grid_.LineOfSight(p, goal)) {
+    if (!state_.grid.LineOfSight(p, goal)) {
       // A field whose source is off by less than a voxel, or 10% of the way, still guides.
-      const float tolerance = std::max(grid_.voxel(), 0.1f * Distance(p, goal));
+      const float tolerance = std::max(state_.grid.voxel(), 0.1f * Distance(p, goal));
       GeodesicField& f = Field(target, true, tolerance);
       d = f.DistanceAt(p);
       if (d >= 0) *direction = f.DirectionAt(p);
     }
-    geodesic_seconds_ +=
+    state_.geodesic_seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (d >= 0) return d;
   }
@@ -398,124 +335,135 @@ float World::DistanceToTarget(const Vec3f& p, int target, Vec3f* direction) {
 }
 
 float World::CostToTarget(const Vec3f& p, int target) {
-  const Vec3f goal = target_pos_[target];
-  if (scenario_.distance() == GEODESIC && !cost_grid_.LineOfSight(p, goal)) {
-    const float d = Field(target, false, scenario_.islands().cost_staleness())
-                        .CostAt(p, scenario_.islands().cost_horizon());
+  const Vec3f goal = state_.target_pos[target];
+  if (model_.scenario.distance() == GEODESIC && !state_.cost_grid.LineOfSight(p, goal)) {
+    const float d = Field(target, false, model_.scenario.islands().cost_staleness())
+                        .CostAt(p, model_.scenario.islands().cost_horizon());
     if (d >= 0) return d;
   }
   return Distance(p, goal);
 }
 
 void World::AssignIslands(bool force) {
-  const int t = num_targets(), n = num_agents_;
-  const auto& isl = scenario_.islands();
-  if (!force && step_ % isl.reassign_period() != 0) return;
+  const int t = num_targets(), n = model_.num_agents;
+  const auto& isl = model_.scenario.islands();
+  if (!force && state_.step % isl.reassign_period() != 0) return;
   const auto start = std::chrono::steady_clock::now();
-  num_clusters_ = ClusterTargets(
-      t, isl.cluster_distance(), [&](int i, int j) { return CostToTarget(target_pos_[j], i); },
-      target_cluster_, scratch_);
-  ClusterQuotas(n, target_cluster_, num_clusters_, quota_);
-  for (int c = 0, slot = 0; c < num_clusters_; ++c)
-    for (int q = 0; q < quota_[c]; ++q) slot_cluster_[slot++] = c;
-  // cost_[a * n + slot]: distance from agent a to the nearest target of the slot's cluster.
+  state_.num_clusters = ClusterTargets(
+      t, isl.cluster_distance(),
+      [&](int i, int j) { return CostToTarget(state_.target_pos[j], i); }, state_.target_cluster,
+      scratch_.marks);
+  ClusterQuotas(n, state_.target_cluster, state_.num_clusters, scratch_.quota);
+  for (int c = 0, slot = 0; c < state_.num_clusters; ++c)
+    for (int q = 0; q < scratch_.quota[c]; ++q) scratch_.slot_cluster[slot++] = c;
+  // cost[a * n + slot]: distance from agent a to the nearest target of the slot's cluster.
   float current = 0;
   for (int a = 0; a < n; ++a) {
-    float* row = &cost_[static_cast<size_t>(a) * n];
-    for (int c = 0; c < num_clusters_; ++c) scratch_[c] = 0;
+    float* row = &scratch_.cost[static_cast<size_t>(a) * n];
+    for (int c = 0; c < state_.num_clusters; ++c) scratch_.marks[c] = 0;
     for (int s = 0; s < n; ++s) row[s] = -1;
     for (int j = 0; j < t; ++j) {
-      const float d = CostToTarget(agent_pos_[a], j);
+      const float d = CostToTarget(state_.agent_pos[a], j);
       for (int s = 0; s < n; ++s)
-        if (slot_cluster_[s] == target_cluster_[j] && (row[s] < 0 || d < row[s])) row[s] = d;
+        if (scratch_.slot_cluster[s] == state_.target_cluster[j] && (row[s] < 0 || d < row[s]))
+          row[s] = d;
     }
     for (int s = 0; s < n; ++s)
-      if (slot_cluster_[s] == agent_cluster_[a]) {
+      if (scratch_.slot_cluster[s] == state_.agent_cluster[a]) {
         current += row[s];
         break;
       }
   }
   const bool clusters_changed =
-      !std::equal(target_cluster_.begin(), target_cluster_.end(), prev_target_cluster_.begin());
-  std::span<const int> column = assignment_.Solve(cost_, n);
+      !std::equal(state_.target_cluster.begin(), state_.target_cluster.end(),
+                  state_.prev_target_cluster.begin());
+  std::span<const int> column = scratch_.assignment.Solve(scratch_.cost, n);
   float best = 0;
-  for (int a = 0; a < n; ++a) best += cost_[static_cast<size_t>(a) * n + column[a]];
+  for (int a = 0; a < n; ++a) best += scratch_.cost[static_cast<size_t>(a) * n + column[a]];
   if (clusters_changed || best < (1.0f - isl.hysteresis()) * current) {
-    for (int a = 0; a < n; ++a) agent_cluster_[a] = slot_cluster_[column[a]];
-    std::copy(target_cluster_.begin(), target_cluster_.end(), prev_target_cluster_.begin());
+    for (int a = 0; a < n; ++a) state_.agent_cluster[a] = scratch_.slot_cluster[column[a]];
+    std::copy(state_.target_cluster.begin(), state_.target_cluster.end(),
+              state_.prev_target_cluster.begin());
   }
   // Within its cluster, each agent tracks its nearest target.
   for (int a = 0; a < n; ++a) {
     float best_d = -1;
     for (int j = 0; j < t; ++j) {
-      if (target_cluster_[j] != agent_cluster_[a]) continue;
-      const float d = CostToTarget(agent_pos_[a], j);
-      if (best_d < 0 || d < best_d) best_d = d, agent_target_[a] = j;
+      if (state_.target_cluster[j] != state_.agent_cluster[a]) continue;
+      const float d = CostToTarget(state_.agent_pos[a], j);
+      if (best_d < 0 || d < best_d) best_d = d, state_.agent_target[a] = j;
     }
   }
-  if (scenario_.distance() == GEODESIC)
-    geodesic_seconds_ +=
+  if (model_.scenario.distance() == GEODESIC)
+    state_.geodesic_seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void World::SenseAll() {
-  const int n = num_agents_;
+  const int n = model_.num_agents;
   btCollisionWorld& cw = bullet_->world;
   for (int a = 0; a < n; ++a) {
-    const Vec3f p = agent_pos_[a];
-    target_dist_[a] = DistanceToTarget(p, agent_target_[a], &target_dir_[a]);
+    const Vec3f p = state_.agent_pos[a];
+    state_.target_dist[a] = DistanceToTarget(p, state_.agent_target[a], &state_.target_dir[a]);
     const btVector3 from = Bt(p);
-    for (int j = 0; j < tof_count_; ++j) {
-      const btVector3 to = Bt(p + tof_dirs_[j] * sensor_range_);
+    for (int j = 0; j < model_.tof_count; ++j) {
+      const btVector3 to = Bt(p + model_.tof_directions[j] * model_.sensor_range);
       btCollisionWorld::ClosestRayResultCallback hit(from, to);
       hit.m_collisionFilterGroup = kAgentGroup;
       hit.m_collisionFilterMask = kObstacleGroup;
       cw.rayTest(from, to, hit);
-      tof_[static_cast<size_t>(a) * tof_count_ + j] =
-          hit.hasHit() ? TofReading(hit.m_closestHitFraction * sensor_range_, sensor_range_) : 0;
+      state_.tof[static_cast<size_t>(a) * model_.tof_count + j] =
+          hit.hasHit()
+              ? TofReading(hit.m_closestHitFraction * model_.sensor_range, model_.sensor_range)
+              : 0;
     }
   }
   // Communication graph components (union-find over pairs within D_c).
-  for (int a = 0; a < n; ++a) component_[a] = a;
+  for (int a = 0; a < n; ++a) state_.component[a] = a;
   auto find = [&](int a) {
-    while (component_[a] != a) a = component_[a] = component_[component_[a]];
+    while (state_.component[a] != a)
+      a = state_.component[a] = state_.component[state_.component[a]];
     return a;
   };
-  const float dc2 = dc_ * dc_;
+  const float dc2 = model_.dc * model_.dc;
   for (int a = 0; a < n; ++a)
     for (int b = a + 1; b < n; ++b) {
-      const Vec3f d = agent_pos_[a] - agent_pos_[b];
-      if (Dot(d, d) <= dc2) component_[find(a)] = find(b);
+      const Vec3f d = state_.agent_pos[a] - state_.agent_pos[b];
+      if (Dot(d, d) <= dc2) state_.component[find(a)] = find(b);
     }
-  for (int a = 0; a < n; ++a) roots_[a] = find(a);
-  for (int a = 0; a < n; ++a) scratch_[a] = -1;
-  num_components_ = 0;
+  for (int a = 0; a < n; ++a) scratch_.roots[a] = find(a);
+  for (int a = 0; a < n; ++a) scratch_.marks[a] = -1;
+  state_.num_components = 0;
   for (int a = 0; a < n; ++a) {
-    if (scratch_[roots_[a]] < 0) scratch_[roots_[a]] = num_components_++;
-    component_[a] = scratch_[roots_[a]];
+    if (scratch_.marks[scratch_.roots[a]] < 0)
+      scratch_.marks[scratch_.roots[a]] = state_.num_components++;
+    state_.component[a] = scratch_.marks[scratch_.roots[a]];
   }
 }
 
 void World::ComputeRewards() {
-  const Rewards& w = scenario_.rewards();
-  const RewardParams rp{dc_, ds_};
-  for (int a = 0; a < num_agents_; ++a) {
-    terms_.navigation[a] = NavigationReward(target_dist_[a], rp);
-    terms_.organisation[a] = OrganisationReward(
-        agent_pos_, a, rp, w.target_safe_distance() ? &target_pos_[agent_target_[a]] : nullptr);
-    terms_.safety[a] = SafetyReward(
-        std::span<const float>(tof_).subspan(static_cast<size_t>(a) * tof_count_, tof_count_));
-    terms_.swarm[a] = w.navigation_weight() * terms_.navigation[a] +
-                      w.organisation_weight() * terms_.organisation[a] +
-                      w.safety_weight() * terms_.safety[a];
+  const Rewards& w = model_.scenario.rewards();
+  const RewardParams rp{model_.dc, model_.ds};
+  for (int a = 0; a < model_.num_agents; ++a) {
+    state_.terms.navigation[a] = NavigationReward(state_.target_dist[a], rp);
+    state_.terms.organisation[a] = OrganisationReward(
+        state_.agent_pos, a, rp,
+        w.target_safe_distance() ? &state_.target_pos[state_.agent_target[a]] : nullptr);
+    state_.terms.safety[a] =
+        SafetyReward(std::span<const float>(state_.tof)
+                         .subspan(static_cast<size_t>(a) * model_.tof_count, model_.tof_count));
+    state_.terms.swarm[a] = w.navigation_weight() * state_.terms.navigation[a] +
+                            w.organisation_weight() * state_.terms.organisation[a] +
+                            w.safety_weight() * state_.terms.safety[a];
   }
-  terms_.multi_swarm = MultiSwarmReward(terms_.swarm, agent_cluster_, num_clusters_);
+  state_.terms.multi_swarm =
+      MultiSwarmReward(state_.terms.swarm, state_.agent_cluster, state_.num_clusters);
 }
 
 void World::DetectEvents() {
-  const int n = num_agents_;
-  std::fill(touching_obstacle_.begin(), touching_obstacle_.end(), 0);
-  std::fill(touching_agent_.begin(), touching_agent_.end(), 0);
+  const int n = model_.num_agents;
+  std::fill(scratch_.touching_obstacle.begin(), scratch_.touching_obstacle.end(), 0);
+  std::fill(scratch_.touching_agent.begin(), scratch_.touching_agent.end(), 0);
   btDispatcher* d = bullet_->world.getDispatcher();
   for (int m = 0; m < d->getNumManifolds(); ++m) {
     const btPersistentManifold* mf = d->getManifoldByIndexInternal(m);
@@ -525,90 +473,99 @@ void World::DetectEvents() {
     if (!touching) continue;
     const int ua = mf->getBody0()->getUserIndex(), ub = mf->getBody1()->getUserIndex();
     if (ua >= 0 && ub >= 0) {
-      touching_agent_[ua] = touching_agent_[ub] = 1;
+      scratch_.touching_agent[ua] = scratch_.touching_agent[ub] = 1;
     } else if (ua >= 0 || ub >= 0) {
-      touching_obstacle_[ua >= 0 ? ua : ub] = 1;
+      scratch_.touching_obstacle[ua >= 0 ? ua : ub] = 1;
     }
   }
-  events_ = {};
-  const Rewards& w = scenario_.rewards();
+  state_.events = {};
+  const Rewards& w = model_.scenario.rewards();
   for (int a = 0; a < n; ++a) {
-    const Vec3f p = agent_pos_[a];
-    outside_[a] = p.x < 0 || p.y < 0 || p.z < 0 || p.x > arena_ || p.y > arena_ || p.z > arena_;
-    const bool new_contact = touching_agent_[a] && !prev_touching_agent_[a];
-    events_.obstacle_collisions += touching_obstacle_[a];
-    events_.agent_collisions += new_contact;
-    events_.exits += outside_[a];
-    terms_.penalty[a] = (touching_obstacle_[a] ? w.obstacle_collision_penalty() : 0.0f) +
-                        (new_contact ? w.agent_collision_penalty() : 0.0f) +
-                        (outside_[a] ? w.out_of_arena_penalty() : 0.0f);
+    const Vec3f p = state_.agent_pos[a];
+    scratch_.outside[a] = p.x < 0 || p.y < 0 || p.z < 0 || p.x > model_.arena ||
+                          p.y > model_.arena || p.z > model_.arena;
+    const bool new_contact = scratch_.touching_agent[a] && !state_.prev_touching_agent[a];
+    state_.events.obstacle_collisions += scratch_.touching_obstacle[a];
+    state_.events.agent_collisions += new_contact;
+    state_.events.exits += scratch_.outside[a];
+    state_.terms.penalty[a] =
+        (scratch_.touching_obstacle[a] ? w.obstacle_collision_penalty() : 0.0f) +
+        (new_contact ? w.agent_collision_penalty() : 0.0f) +
+        (scratch_.outside[a] ? w.out_of_arena_penalty() : 0.0f);
   }
-  std::copy(touching_agent_.begin(), touching_agent_.end(), prev_touching_agent_.begin());
+  std::copy(scratch_.touching_agent.begin(), scratch_.touching_agent.end(),
+            state_.prev_touching_agent.begin());
 }
 
 void World::Respawn(int agent) {
-  SetAgentPosition(agent, RandomFreePosition(spawn_lo_, spawn_hi_, radius_ + 0.1f, true, agent));
+  SetAgentPosition(agent, RandomFreePosition(model_.spawn_lo, model_.spawn_hi, model_.radius + 0.1f,
+                                             true, agent));
 }
 
 bool World::Step(std::span<const float> actions, std::span<float> obs, std::span<float> rewards) {
-  const Agents& ag = scenario_.agents();
+  const Agents& ag = model_.scenario.agents();
   const float vmax = ag.max_speed(), amax = ag.max_acceleration();
   const float inv_tau = 1.0f / ag.velocity_time_constant();
-  const float g = scenario_.physics().gravity();
-  for (int a = 0; a < num_agents_; ++a) {
+  const float g = model_.scenario.physics().gravity();
+  for (int a = 0; a < model_.num_agents; ++a) {
     // Eq. 4 through a saturated velocity controller with gravity compensation.
     Vec3f u{actions[3 * a], actions[3 * a + 1], actions[3 * a + 2]};
     for (int k = 0; k < 3; ++k) u[k] = std::isfinite(u[k]) ? std::clamp(u[k], -1.0f, 1.0f) : 0.0f;
-    Vec3f acc = (u * vmax - agent_vel_[a]) * inv_tau;
+    Vec3f acc = (u * vmax - state_.agent_vel[a]) * inv_tau;
     const float an = Norm(acc);
     if (an > amax) acc = acc * (amax / an);
     acc.z += g;
     bullet_->agents[a]->applyCentralForce(Bt(acc * ag.mass()));
   }
-  ++step_;
+  ++state_.step;
   MoveTargetsAndObstacles();
-  bullet_->world.stepSimulation(dt_, 1, dt_);
-  for (int a = 0; a < num_agents_; ++a) {
+  bullet_->world.stepSimulation(model_.dt, 1, model_.dt);
+  for (int a = 0; a < model_.num_agents; ++a) {
     const btRigidBody* body = bullet_->agents[a].get();
-    agent_pos_[a] = FromBt(body->getWorldTransform().getOrigin());
-    agent_vel_[a] = FromBt(body->getLinearVelocity());
+    state_.agent_pos[a] = FromBt(body->getWorldTransform().getOrigin());
+    state_.agent_vel[a] = FromBt(body->getLinearVelocity());
   }
   DetectEvents();
-  const Rewards& w = scenario_.rewards();
-  for (int a = 0; a < num_agents_; ++a) {
-    if (outside_[a] || (touching_obstacle_[a] && w.respawn_on_obstacle_collision())) Respawn(a);
+  const Rewards& w = model_.scenario.rewards();
+  for (int a = 0; a < model_.num_agents; ++a) {
+    if (scratch_.outside[a] || (scratch_.touching_obstacle[a] && w.respawn_on_obstacle_collision()))
+      Respawn(a);
   }
   AssignIslands(false);
   SenseAll();
   ComputeRewards();
-  for (int a = 0; a < num_agents_; ++a)
-    rewards[a] = terms_.swarm[a] + w.multi_swarm_weight() * terms_.multi_swarm + terms_.penalty[a];
+  for (int a = 0; a < model_.num_agents; ++a)
+    rewards[a] = state_.terms.swarm[a] + w.multi_swarm_weight() * state_.terms.multi_swarm +
+                 state_.terms.penalty[a];
   Observe(obs);
-  return step_ >= scenario_.episode_steps();
+  return state_.step >= model_.scenario.episode_steps();
 }
 
 void World::Observe(std::span<float> obs) const {
-  const HvcParams hp{bins_, dc_, num_agents_ - 1};
-  const float inv_vmax = 1.0f / scenario_.agents().max_speed();
-  for (int a = 0; a < num_agents_; ++a) {
-    float* o = &obs[static_cast<size_t>(a) * obs_size_];
-    const Vec3f p = target_dir_[a];
-    o[0] = p.x, o[1] = p.y, o[2] = p.z;                                   // Eq. 1
-    o[3] = PaperSigmoid(target_dist_[a] / dc_);                           // Eq. 2
-    HvcHistogram(agent_pos_, a, hp, std::span<float>(o + 4, 3 * bins_));  // Algorithm 1
-    const float* t = &tof_[static_cast<size_t>(a) * tof_count_];
-    std::copy(t, t + tof_count_, o + 4 + 3 * bins_);  // Eq. 3
-    float* v = o + 4 + 3 * bins_ + tof_count_;
-    v[0] = agent_vel_[a].x * inv_vmax, v[1] = agent_vel_[a].y * inv_vmax;
-    v[2] = agent_vel_[a].z * inv_vmax;
-    NearestOffsets(agent_pos_, a, dc_, std::span<float>(v + 3, 3 * neighbours_));
+  const ObservationLayout& layout = model_.observation;
+  const HvcParams hp{model_.bins, model_.dc, model_.num_agents - 1};
+  const float inv_vmax = 1.0f / model_.scenario.agents().max_speed();
+  for (int a = 0; a < model_.num_agents; ++a) {
+    float* o = &obs[static_cast<size_t>(a) * layout.size];
+    auto block = [o](const ObservationBlock& b) { return std::span<float>(o + b.offset, b.width); };
+    const Vec3f p = state_.target_dir[a];
+    const std::span<float> direction = block(layout.direction);
+    direction[0] = p.x, direction[1] = p.y, direction[2] = p.z;                   // Eq. 1
+    block(layout.distance)[0] = PaperSigmoid(state_.target_dist[a] / model_.dc);  // Eq. 2
+    HvcHistogram(state_.agent_pos, a, hp, block(layout.hvc));                     // Algorithm 1
+    const float* t = &state_.tof[static_cast<size_t>(a) * model_.tof_count];
+    std::copy(t, t + layout.tof.width, block(layout.tof).begin());  // Eq. 3
+    const std::span<float> v = block(layout.velocity);
+    v[0] = state_.agent_vel[a].x * inv_vmax, v[1] = state_.agent_vel[a].y * inv_vmax;
+    v[2] = state_.agent_vel[a].z * inv_vmax;
+    NearestOffsets(state_.agent_pos, a, model_.dc, block(layout.neighbours));
   }
 }
 
 std::vector<World::ObstacleView> World::obstacles() const {
   std::vector<ObstacleView> out;
-  for (size_t i = 0; i < obstacle_geom_.size(); ++i)
-    out.push_back({obstacle_geom_[i], obstacle_movers_[i].moving()});
+  for (size_t i = 0; i < state_.obstacle_geom.size(); ++i)
+    out.push_back({state_.obstacle_geom[i], state_.obstacle_movers[i].moving()});
   return out;
 }
 
