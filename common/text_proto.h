@@ -64,4 +64,15 @@ class FieldChecker {
   std::string what_;
 };
 
+// Loads `path` as a `Message` and checks it with `validate(message, &file)`, which throws
+// ConfigError naming file, line and field.
+template <typename Message>
+Message LoadValidated(const std::string& path,
+                      void (*validate)(const Message&, const TextProtoFile*)) {
+  Message message;
+  const TextProtoFile file = TextProtoFile::Load(path, &message);
+  validate(message, &file);
+  return message;
+}
+
 }  // namespace swarm

@@ -1,24 +1,13 @@
 #include "learner/config.h"
 
 namespace swarm {
-namespace {
-
-class Checker : public FieldChecker {
- public:
-  explicit Checker(const TextProtoFile* file) : FieldChecker(file, "config") {}
-};
-
-}  // namespace
 
 TrainConfig LoadTrainConfig(const std::string& path) {
-  TrainConfig config;
-  const TextProtoFile file = TextProtoFile::Load(path, &config);
-  ValidateTrainConfig(config, &file);
-  return config;
+  return LoadValidated<TrainConfig>(path, ValidateTrainConfig);
 }
 
 void ValidateTrainConfig(const TrainConfig& c, const TextProtoFile* file) {
-  const Checker k(file);
+  const FieldChecker k(file, "config");
   const Network& n = c.network();
   if (n.hidden_size() == 0) k.Fail("network.hidden", "needs at least one hidden layer");
   for (int i = 0; i < n.hidden_size(); ++i)

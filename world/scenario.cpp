@@ -178,10 +178,7 @@ float EffectiveVoxelSize(const Scenario& s) {
 int ObservationSize(const Scenario& s) { return ObservationLayout(s).size; }
 
 Scenario LoadScenario(const std::string& path) {
-  Scenario scenario;
-  const TextProtoFile file = TextProtoFile::Load(path, &scenario);
-  ValidateScenario(scenario, &file);
-  return scenario;
+  return LoadValidated<Scenario>(path, ValidateScenario);
 }
 
 void ValidateScenario(const Scenario& s, const TextProtoFile* file) {

@@ -1,5 +1,7 @@
 #include "common/nn/gemm.h"
 
+#include <spdlog/spdlog.h>
+
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstdio>
@@ -275,9 +277,8 @@ void Multiply(const Product& p) {
 // A mismatch would write past c: a programming error, stopped in every build type.
 void CheckShapes(Index m, Index k, Index b_rows, Index n, Index c_rows, Index c_cols) {
   if (b_rows == k && c_rows == m && c_cols == n) return;
-  std::fprintf(stderr, "swarm::nn::Gemm: %ldx%ld times %ldx%ld into %ldx%ld\n",
-               static_cast<long>(m), static_cast<long>(k), static_cast<long>(b_rows),
-               static_cast<long>(n), static_cast<long>(c_rows), static_cast<long>(c_cols));
+  spdlog::critical("swarm::nn::Gemm: {}x{} times {}x{} into {}x{}", m, k, b_rows, n, c_rows,
+                   c_cols);
   std::abort();
 }
 
@@ -298,8 +299,7 @@ void GemmBias(const Eigen::Ref<const Matrix>& a, const Eigen::Ref<const Matrix>&
               const Eigen::Ref<const Vector>& bias, Eigen::Ref<Matrix> c) {
   CheckShapes(a.rows(), a.cols(), b.rows(), b.cols(), c.rows(), c.cols());
   if (bias.size() != a.rows()) {
-    std::fprintf(stderr, "swarm::nn::GemmBias: bias of %ld for %ld rows\n",
-                 static_cast<long>(bias.size()), static_cast<long>(a.rows()));
+    spdlog::critical("swarm::nn::GemmBias: bias of {} for {} rows", bias.size(), a.rows());
     std::abort();
   }
   Multiply(Product{a.rows(), b.cols(), a.cols(), a.data(), a.outerStride(), false, b.data(),

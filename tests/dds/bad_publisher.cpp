@@ -14,6 +14,7 @@
 
 #include "common/dds/channel.h"
 #include "common/dds/dds.h"
+#include "common/log.h"
 #include "idl/swarm.h"
 
 namespace {
@@ -28,8 +29,9 @@ void Alias(Seq* s, std::vector<T>* v) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  swarm::log::Init("bad_publisher");
   if (argc != 3) {
-    std::fprintf(stderr, "usage: bad_publisher RUN STEPS\n");
+    spdlog::error("usage: bad_publisher RUN STEPS");
     return 2;
   }
   const std::string run = argv[1];
@@ -48,7 +50,7 @@ int main(int argc, char** argv) {
     stop = true;
     timeout.join();
     if (!got) {
-      std::fprintf(stderr, "bad_publisher: no RunSpec for run %s\n", run.c_str());
+      spdlog::error("no RunSpec for run {}", run);
       return 1;
     }
   }
@@ -60,7 +62,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 100 && swarm::dds::MatchedReaders(w.entity.get()) == 0; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   if (swarm::dds::MatchedReaders(w.entity.get()) == 0) {
-    std::fprintf(stderr, "bad_publisher: no learner on run %s\n", run.c_str());
+    spdlog::error("no learner on run {}", run);
     return 1;
   }
   struct Case {
