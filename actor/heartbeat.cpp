@@ -47,12 +47,14 @@ void Heartbeat::Beat(std::chrono::steady_clock::time_point now) {
   last_ = now;
   last_steps_ = static_cast<int64_t>(a.steps);
   int64_t repeats = 0;
+  bool present = false;
   try {
     channel_->Heartbeat(a);
-  } catch (const std::runtime_error& e) {
-    if (send_failures_.Due(&repeats)) spdlog::warn("heartbeat: {} ({} more)", e.what(), repeats);
+    present = channel_->LearnerPresent();
+  } catch (const std::runtime_error& e) {  // DdsError: logged, the next beat tries again
+    if (send_failures_.Due(&repeats))
+      spdlog::warn("heartbeat: {} ({} more since the last warning)", e.what(), repeats);
   }
-  const bool present = channel_->LearnerPresent();
   ++tick_;
   if (!status_path_.empty()) {
     const std::string error = WriteFileAtomically(

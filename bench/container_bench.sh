@@ -68,7 +68,7 @@ rate() {
           printf "%.0f", (t > 0 ? d / t : 0) }' "$1/metrics.csv"
 }
 # reached STATUS_JSON: whether a learner's status says it reached $steps. The actors are
-# stopped then: swarm_learner's exit waits (in ~DdsLearnerTransport, draining its reader)
+# stopped then: swarm_learner's exit waits (in ~DdsLearnerChannel, draining its reader)
 # until the actors have been quiet for 100 ms, which can take a minute while they publish.
 reached() { local v; v=$(sed -n 's/.*"steps": \([0-9]*\).*/\1/p' <<< "$1"); [ "${v:-0}" -ge "$steps" ]; }
 config() { { cat "$root/configs/ppo.pbtxt"; echo "envs_per_actor: $1"; } > "$2"; }

@@ -49,9 +49,11 @@ std::string WriteFileAtomically(const std::string& path, std::string_view bytes)
   const std::string dir = parent.empty() ? std::filesystem::path(".").string() : parent.string();
   const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd < 0) return Failed(dir, "cannot open the folder to fsync it");
-  const bool synced = ::fsync(dfd) == 0;
+  // Some filesystems (FUSE, 9p, vboxsf) cannot fsync a folder: the file is in place anyway.
+  const bool synced = ::fsync(dfd) == 0 || errno == EINVAL || errno == ENOTSUP;
+  const std::string why = synced ? "" : Failed(dir, "fsync of the folder failed");
   ::close(dfd);
-  return synced ? "" : Failed(dir, "fsync of the folder failed");
+  return why;
 }
 
 }  // namespace swarm

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <optional>
 #include <set>
 
 #include "learner/checkpoint.h"
@@ -29,24 +30,24 @@ class LearnerLoop {
         trainer_(*trainer),
         channel_(*channel),
         opt_(opt),
-        intake_(config, opt.obs_size, opt.act_size),
-        log_(opt.run_dir, config, scenario, opt.resume) {}
+        intake_(config, opt.obs_size, opt.act_size) {}
 
   LearnerResult Run() {
-    if (opt_.resume && !Resume()) return result_;
+    if (opt_.resume && !Resume()) return result_;  // the run directory untouched
+    log_.emplace(opt_.run_dir, config_, scenario_, opt_.resume);
     Publish();
     if (opt_.on_start) opt_.on_start(steps_);
     start_ = last_update_ = last_poll_ = Clock::now();
     steps_at_last_ = steps_;
     PollActors();
-    log_.Write(Status(0));
+    log_->Write(Status(0), true);
     Fragment f;  // reused: a channel that copies into it keeps its memory
     while (steps_ < opt_.steps && !(opt_.stop && opt_.stop->load())) {
       if (Clock::now() - last_poll_ > std::chrono::seconds(1)) {
         last_poll_ = Clock::now();
         PollActors();
       }
-      if (log_.WriteDue()) log_.Write(Status(Elapsed()));
+      if (log_->WriteDue()) log_->Write(Status(Elapsed()));
       if (!channel_.Take(&f, std::chrono::milliseconds(200))) continue;
       if (intake_.Check(f, trainer_.version()) != Rejection::kNone) continue;
       if (!Accept(std::move(f))) continue;
@@ -54,7 +55,7 @@ class LearnerLoop {
           trainer_.Update(std::min(1.0, static_cast<double>(steps_) / opt_.steps));
       Publish();
       Logged(u);
-      if (log_.files() && trainer_.updates() % config_.checkpoint_every() == 0) Checkpoint();
+      if (log_->files() && trainer_.updates() % config_.checkpoint_every() == 0) Checkpoint();
     }
     if (opt_.on_stop) opt_.on_stop();
     return Finish();
@@ -80,7 +81,7 @@ class LearnerLoop {
   LearnerChannel& channel_;
   const LearnerOptions& opt_;
   Intake intake_;
-  RunLog log_;
+  std::optional<RunLog> log_;  // opened once a resume has succeeded
   LearnerResult result_;
   int64_t steps_ = 0, episodes_ = 0, steps_at_last_ = 0;
   double wall_before_ = 0, lag_sum_ = 0;
@@ -93,7 +94,7 @@ class LearnerLoop {
 };
 
 bool LearnerLoop::Resume() {
-  const std::string path = log_.files() ? LatestCheckpoint(opt_.run_dir) : "";
+  const std::string path = opt_.run_dir.empty() ? "" : LatestCheckpoint(opt_.run_dir);
   result_.ok = false;
   if (path.empty()) {
     result_.error = "--resume: no checkpoint in " + opt_.run_dir;
@@ -200,7 +201,7 @@ void LearnerLoop::Logged(const UpdateStats& u) {
   row.actors = opt_.heartbeats ? live_.size() : static_cast<size_t>(opt_.sync_actors);
   row.incarnations = incarnations_.size();
   result_.mcr.push_back(row.mcr);
-  log_.Update(row);
+  log_->Update(row);
 }
 
 void LearnerLoop::Checkpoint() {
@@ -218,8 +219,9 @@ void LearnerLoop::Checkpoint() {
     spdlog::error("{}", e.what());
     result_.ok = false;
     result_.error = "checkpoint write failed";
+    result_.checkpoint.clear();
   }
-  log_.Write(Status(Elapsed()));
+  log_->Write(Status(Elapsed()), true);
 }
 
 // Rejections by reason: the intake's and the channel's.
@@ -242,9 +244,9 @@ RunStatus LearnerLoop::Status(double elapsed) const {
 }
 
 LearnerResult LearnerLoop::Finish() {
-  if (log_.files()) {
+  if (log_->files()) {
     Checkpoint();
-    log_.DrawCurves();
+    log_->DrawCurves();
   }
   result_.rejected = Rejected();
   std::string reasons;

@@ -3,6 +3,7 @@
 #include <google/protobuf/text_format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -88,10 +89,13 @@ void RunLog::Update(const MetricsRow& r) {
       r.rejected, reasons, eta);
 }
 
-void RunLog::Write(const RunStatus& status) {
+void RunLog::Write(const RunStatus& status, bool all) {
   if (!files()) return;
   last_write_ = std::chrono::steady_clock::now();
-  Save("metrics.csv", csv_);
+  if (all || last_write_ - last_metrics_ >= kMetricsEvery) {
+    Save("metrics.csv", csv_);
+    last_metrics_ = last_write_;
+  }
   Save("status.json", StatusJson(status));
 }
 

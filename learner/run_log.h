@@ -46,21 +46,23 @@ class RunLog {
 
   // Adds a row to metrics.csv and logs the progress line (at most once a second).
   void Update(const MetricsRow& row);
-  // Replaces status.json and metrics.csv.
-  void Write(const RunStatus& status);
+  // Replaces status.json, and metrics.csv when `all` or kMetricsEvery has passed since it
+  // was last written (a long run's metrics are a megabyte).
+  void Write(const RunStatus& status, bool all = false);
   // Whether kWriteEvery has passed since the last Write.
   bool WriteDue() const { return std::chrono::steady_clock::now() - last_write_ >= kWriteEvery; }
   // curves.png from metrics.csv (gnuplot), the cf. the paper's Fig. 5.
   void DrawCurves() const;
 
   static constexpr std::chrono::milliseconds kWriteEvery{500};
+  static constexpr std::chrono::seconds kMetricsEvery{5};
 
  private:
   void Save(const std::string& name, const std::string& bytes) const;
 
   std::string dir_;
   std::string csv_;  // metrics.csv, held whole: replaced atomically like every other file
-  std::chrono::steady_clock::time_point last_write_{}, last_progress_{};
+  std::chrono::steady_clock::time_point last_write_{}, last_metrics_{}, last_progress_{};
 };
 
 }  // namespace swarm

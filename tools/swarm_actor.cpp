@@ -96,12 +96,17 @@ void Serve(const Options& opt, uint64_t incarnation, uint64_t seed) {
     while (!g_stop && !done) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     channel.Close();  // wakes the actor wherever it waits
   });
-  {
-    swarm::Heartbeat heartbeat(actor, &channel, opt.status_path);
-    actor.Run(g_stop);
-  }
-  done = true;
-  stopper.join();
+  // Joined however Run ends, so that a DDS error reaches main's handler, not std::terminate.
+  struct Join {
+    std::atomic<bool>& done;
+    std::thread& thread;
+    ~Join() {
+      done = true;
+      thread.join();
+    }
+  } join{done, stopper};
+  swarm::Heartbeat heartbeat(actor, &channel, opt.status_path);
+  actor.Run(g_stop);
 }
 
 }  // namespace

@@ -2,8 +2,11 @@
 // processes over Cyclone DDS (partition "swarm.<run id>"); with --local-actors N the actors
 // run as threads of this process through the in-process channel.
 #include <atomic>
+#include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <random>
 #include <string>
 
@@ -137,8 +140,8 @@ swarm::LearnerResult TrainOverDds(const Options& opt, const swarm::TrainConfig& 
       swarm::RunLearner(config, scenario, trainer.get(), channel.get(), run);
   // Everything is written: the DDS shutdown gets 5 s, then the process exits without it.
   if (!swarm::CloseWithin(std::move(channel), std::chrono::seconds(5))) {
+    if (!r.ok) spdlog::error("{}", r.error);
     spdlog::error("the DDS shutdown did not finish in 5 s; exiting");
-    spdlog::shutdown();
     std::_Exit(r.ok ? 0 : 1);
   }
   return r;

@@ -1,5 +1,7 @@
 #include "common/dds/channel.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cstring>
 #include <span>
@@ -240,6 +242,12 @@ bool DdsLearnerChannel::Take(Fragment* f, std::chrono::milliseconds timeout) {
       if (t.run_id == nullptr || spec_.run_id != t.run_id) {
         std::lock_guard lock(mu_);
         ++rejected_["run-id"];
+        int64_t repeats = 0;
+        if (foreign_.Due(&repeats))
+          spdlog::warn(
+              "dropped a trajectory part of run '{}' from actor {:016x}: this is run "
+              "'{}' (run-id; {} more since the last warning)",
+              t.run_id ? t.run_id : "", t.actor, spec_.run_id, repeats);
       } else {
         FromWire(t, f);
         got = true;

@@ -16,6 +16,7 @@
 
 #include "common/channel.h"
 #include "common/dds/dds.h"
+#include "common/log.h"
 
 namespace swarm {
 
@@ -37,8 +38,9 @@ class DdsLearnerChannel : public LearnerChannel {
   explicit DdsLearnerChannel(const RunSpec& spec, dds_domainid_t domain = 0);
   ~DdsLearnerChannel() override;
 
-  // The next trajectory part of this run. Parts with another run id are dropped and counted
-  // ("run-id"), as are parts that cannot be read ("malformed").
+  // The next trajectory part of this run. Parts with another run id are dropped, counted
+  // ("run-id") and warned of (rate-limited); a sample that does not deserialise never gets
+  // here (Cyclone drops it).
   bool Take(Fragment* fragment, std::chrono::milliseconds timeout) override;
   void PublishPolicy(std::shared_ptr<const PolicySnapshot> policy) override;
   void Close() override;
@@ -63,7 +65,8 @@ class DdsLearnerChannel : public LearnerChannel {
   std::mutex mu_;
   std::map<uint64_t, ActorStatus> actors_;
   std::map<std::string, int64_t> rejected_;
-  void* take_buf_;  // a swarm_wire_Trajectory that every Take deserialises into
+  log::RateLimited foreign_;  // warnings of parts from another run
+  void* take_buf_;            // a swarm_wire_Trajectory that every Take deserialises into
 };
 
 // Deletes `channel` on a thread of its own and waits at most `limit`. Cyclone can block

@@ -36,7 +36,8 @@ void Entity::Reset() {
   // which dds_delete reports as a bad or deleted handle; anything else is worth a warning.
   if (handle_ > 0) {
     const dds_return_t rc = dds_delete(handle_);
-    if (rc < 0 && rc != DDS_RETCODE_BAD_PARAMETER && rc != DDS_RETCODE_ALREADY_DELETED)
+    if (rc < 0 && rc != DDS_RETCODE_BAD_PARAMETER && rc != DDS_RETCODE_ALREADY_DELETED &&
+        rc != DDS_RETCODE_PRECONDITION_NOT_MET)  // the library is already torn down
       spdlog::warn("dds_delete of entity {}: {}", handle_, dds_strretcode(rc));
   }
   handle_ = 0;

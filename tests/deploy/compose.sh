@@ -138,7 +138,7 @@ wait_for 60 equals incarnations 3 || fail "$(num incarnations) actors came back 
 for a in "${actors[@]:0:3}"; do
   [ "$(docker inspect -f '{{.State.StartedAt}}' "$a")" = "${started_at[$a]}" ] || fail "actor ${a:0:12} was restarted"
 done
-step "compose restart learner (${restart_s} s): ${line#swarm_learner: }; now $(num updates) updates from the same 3 actor containers"
+step "compose restart learner (${restart_s} s): ${line##*] }; now $(num updates) updates from the same 3 actor containers"
 
 # 6. One actor off the network for 20 s: the learner reports it gone, its healthcheck fails;
 # reattached with its address, it contributes again.

@@ -214,7 +214,7 @@ TEST(LearnerLoop, AnActorWhoseHeartbeatStopsIsLoggedGone) {
       1);
 }
 
-TEST(LearnerLoop, ResumeWithoutACheckpointFailsClearly) {
+TEST(LearnerLoop, ResumeWithoutACheckpointFailsClearlyAndTouchesNothing) {
   TrainConfig config;
   InProcessChannel channel(1);
   FakeActors actors(&channel, {1}, false);
@@ -227,6 +227,8 @@ TEST(LearnerLoop, ResumeWithoutACheckpointFailsClearly) {
   const LearnerResult r = RunLearner(config, Scenario(), &trainer, &channel, o);
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.error.find("no checkpoint in " + dir.string()), std::string::npos) << r.error;
+  // Nothing written: the run's own files stay as they were.
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
   std::filesystem::remove_all(dir);
 }
 

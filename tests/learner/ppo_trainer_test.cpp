@@ -155,13 +155,16 @@ TEST(PpoTrainer, PpoReportsClippingAndTppoRollbacks) {
   EXPECT_GT(ts.rollback_fraction, 0);
   EXPECT_LE(ts.rollback_fraction, 1);
   EXPECT_EQ(ts.clip_fraction, 0);
-  EXPECT_GE(ts.approx_kl, 0);
+  EXPECT_GT(ts.approx_kl, 0);  // the update moved the policy
   EXPECT_EQ(ts.alpha, 0);
-  PpoTrainer p(SmallConfig(PPO), ObservationSize(Small()), 3, 1);
+  // A clip range of 1e-3: every minibatch after the first moves some ratio past it.
+  TrainConfig ppo = SmallConfig(PPO);
+  ppo.mutable_ppo()->set_clip(1e-3f);
+  PpoTrainer p(ppo, ObservationSize(Small()), 3, 1);
   p.Add(fragments[0]);
   const UpdateStats ps = p.Update(0);
   EXPECT_EQ(ps.rollback_fraction, 0);
-  EXPECT_GE(ps.clip_fraction, 0);
+  EXPECT_GT(ps.clip_fraction, 0);
   EXPECT_EQ(ps.alpha, 0);
 }
 
