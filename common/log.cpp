@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <utility>
 
@@ -43,6 +44,18 @@ void Init(std::string_view role, uint64_t incarnation, spdlog::level::level_enum
   logger->flush_on(spdlog::level::info);
   spdlog::set_default_logger(std::move(logger));
 }
+
+void Fatal(std::string_view message) {
+  spdlog::critical("{}", message);
+  spdlog::default_logger()->flush();
+  std::abort();
+}
+
+namespace {
+// Libraries, tests and benchmarks log before (or without) a main's Init: to stderr, with our
+// pattern, never to spdlog's default stdout logger.
+const bool kStderrByDefault = (Init("swarm"), true);
+}  // namespace
 
 bool RateLimited::Due(int64_t* repeats) {
   const auto now = std::chrono::steady_clock::now();

@@ -17,9 +17,13 @@ inline constexpr const char* kLevels = "trace, debug, info, warn, error, off";
 std::optional<spdlog::level::level_enum> ParseLevel(std::string_view name);
 
 // Makes the default logger write to stderr as "[time] [role id] [level] message", where id
-// is the incarnation in hex (omitted when 0), at `level`.
+// is the incarnation in hex (omitted when 0), at `level`. Until a main calls it, the default
+// logger is Init("swarm") (stderr, info), not spdlog's own (stdout).
 void Init(std::string_view role, uint64_t incarnation = 0,
           spdlog::level::level_enum level = spdlog::level::info);
+
+// Logs `message` as critical and aborts: a programming error, stopped in every build type.
+[[noreturn]] void Fatal(std::string_view message);
 
 // The pattern Init sets, for sinks added later (tests).
 std::string Pattern(std::string_view role, uint64_t incarnation);

@@ -1,11 +1,11 @@
 #include "common/nn/gemm.h"
 
-#include <spdlog/spdlog.h>
-
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+
+#include "common/log.h"
 
 #if defined(__AVX512F__)
 #include <immintrin.h>
@@ -277,9 +277,8 @@ void Multiply(const Product& p) {
 // A mismatch would write past c: a programming error, stopped in every build type.
 void CheckShapes(Index m, Index k, Index b_rows, Index n, Index c_rows, Index c_cols) {
   if (b_rows == k && c_rows == m && c_cols == n) return;
-  spdlog::critical("swarm::nn::Gemm: {}x{} times {}x{} into {}x{}", m, k, b_rows, n, c_rows,
-                   c_cols);
-  std::abort();
+  log::Fatal(fmt::format("swarm::nn::Gemm: {}x{} times {}x{} into {}x{}", m, k, b_rows, n, c_rows,
+                         c_cols));
 }
 
 }  // namespace
@@ -299,8 +298,7 @@ void GemmBias(const Eigen::Ref<const Matrix>& a, const Eigen::Ref<const Matrix>&
               const Eigen::Ref<const Vector>& bias, Eigen::Ref<Matrix> c) {
   CheckShapes(a.rows(), a.cols(), b.rows(), b.cols(), c.rows(), c.cols());
   if (bias.size() != a.rows()) {
-    spdlog::critical("swarm::nn::GemmBias: bias of {} for {} rows", bias.size(), a.rows());
-    std::abort();
+    log::Fatal(fmt::format("swarm::nn::GemmBias: bias of {} for {} rows", bias.size(), a.rows()));
   }
   Multiply(Product{a.rows(), b.cols(), a.cols(), a.data(), a.outerStride(), false, b.data(),
                    b.outerStride(), false, c.data(), c.outerStride(), Init::kBias, bias.data()});
