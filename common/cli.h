@@ -51,10 +51,9 @@ class Args {
     if (v.empty() || *end != '\0' || n < 0) Usage(arg_ + ": not a non-negative integer: " + v);
     return n;
   }
-  // Logs `error`, prints the usage text to stderr and exits 2.
+  // Logs `error` with the usage text after it, and exits 2.
   [[noreturn]] void Usage(const std::string& error) const {
-    spdlog::error("{}", error);
-    std::fprintf(stderr, "\n%s", usage_);
+    spdlog::error("{}\n\n{}", error, usage_);
     std::exit(2);
   }
 
