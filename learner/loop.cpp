@@ -197,11 +197,13 @@ void LearnerLoop::Logged(const UpdateStats& u) {
   row.policy_lag = lag_count_ ? lag_sum_ / lag_count_ : 0;
   lag_sum_ = 0, lag_count_ = 0;
   row.rejected = intake_.rejected_total();
-  row.rejected_by = Rejected();
   row.actors = opt_.heartbeats ? live_.size() : static_cast<size_t>(opt_.sync_actors);
   row.incarnations = incarnations_.size();
   result_.mcr.push_back(row.mcr);
-  log_->Update(row);
+  log_->AddRow(row);
+  if (!log_->ProgressDue(row)) return;
+  row.rejected_by = Rejected();
+  log_->Progress(row);
 }
 
 void LearnerLoop::Checkpoint() {

@@ -48,8 +48,8 @@ RunLog::RunLog(const std::string& dir, const TrainConfig& config, const Scenario
   std::filesystem::create_directories(dir_);
   Save("config.pbtxt", Text(config));
   Save("scenario.pbtxt", Text(scenario));
-  std::ifstream old(dir_ + "/metrics.csv");
-  if (resume && old) {
+  if (resume) {
+    std::ifstream old(dir_ + "/metrics.csv");
     std::ostringstream s;
     s << old.rdbuf();
     csv_ = s.str();
@@ -62,19 +62,25 @@ void RunLog::Save(const std::string& name, const std::string& bytes) const {
   if (!error.empty()) spdlog::error("{}", error);
 }
 
-void RunLog::Update(const MetricsRow& r) {
+void RunLog::AddRow(const MetricsRow& r) {
+  if (!files()) return;
   const UpdateStats& u = r.stats;
-  if (files()) {
-    std::ostringstream o;
-    o << r.steps << "," << r.mcr << "," << u.value_loss << "," << u.policy_loss << "," << u.entropy
-      << "," << u.approx_kl << "," << u.clip_fraction << "," << u.explained_variance << ","
-      << r.samples_per_s << "," << r.policy_lag << "," << r.rejected << "," << r.updates << ","
-      << r.actors << "," << r.incarnations << "," << u.alpha << "," << u.rollback_fraction << "\n";
-    csv_ += o.str();
-  }
-  const auto now = std::chrono::steady_clock::now();
-  if (now - last_progress_ < std::chrono::seconds(1) && r.steps < r.total_steps) return;
-  last_progress_ = now;
+  std::ostringstream o;
+  o << r.steps << "," << r.mcr << "," << u.value_loss << "," << u.policy_loss << "," << u.entropy
+    << "," << u.approx_kl << "," << u.clip_fraction << "," << u.explained_variance << ","
+    << r.samples_per_s << "," << r.policy_lag << "," << r.rejected << "," << r.updates << ","
+    << r.actors << "," << r.incarnations << "," << u.alpha << "," << u.rollback_fraction << "\n";
+  csv_ += o.str();
+}
+
+bool RunLog::ProgressDue(const MetricsRow& r) const {
+  return std::chrono::steady_clock::now() - last_progress_ >= std::chrono::seconds(1) ||
+         r.steps >= r.total_steps;
+}
+
+void RunLog::Progress(const MetricsRow& r) {
+  const UpdateStats& u = r.stats;
+  last_progress_ = std::chrono::steady_clock::now();
   const double eta = std::max<int64_t>(0, r.total_steps - r.steps) /
                      std::max(1.0, r.steps / std::max(r.elapsed_s, 1e-9));
   std::string reasons;

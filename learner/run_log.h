@@ -44,13 +44,19 @@ class RunLog {
   bool files() const { return !dir_.empty(); }
   const std::string& dir() const { return dir_; }
 
-  // Adds a row to metrics.csv and logs the progress line (at most once a second).
-  void Update(const MetricsRow& row);
+  // Adds a row to metrics.csv.
+  void AddRow(const MetricsRow& row);
+  // Whether a progress line is due: a second since the last, or the run's last update.
+  bool ProgressDue(const MetricsRow& row) const;
+  // Logs the progress line.
+  void Progress(const MetricsRow& row);
   // Replaces status.json, and metrics.csv when `all` or kMetricsEvery has passed since it
   // was last written (a long run's metrics are a megabyte).
   void Write(const RunStatus& status, bool all = false);
   // Whether kWriteEvery has passed since the last Write.
-  bool WriteDue() const { return std::chrono::steady_clock::now() - last_write_ >= kWriteEvery; }
+  bool WriteDue() const {
+    return files() && std::chrono::steady_clock::now() - last_write_ >= kWriteEvery;
+  }
   // curves.png from metrics.csv (gnuplot), the cf. the paper's Fig. 5.
   void DrawCurves() const;
 

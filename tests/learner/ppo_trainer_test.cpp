@@ -149,9 +149,13 @@ TEST(PpoTrainer, PpoReportsClippingAndTppoRollbacks) {
   TrainConfig tppo = SmallConfig(TPPO);
   tppo.mutable_ppo()->set_kl_threshold(0);
   const std::vector<Fragment> fragments = Record(tppo, 1);
-  PpoTrainer t(tppo, ObservationSize(Small()), 3, 1);
-  t.Add(fragments[0]);
-  const UpdateStats ts = t.Update(0);
+  // One update of a fresh trainer on the recorded fragment.
+  auto update = [&](const TrainConfig& config) {
+    PpoTrainer t(config, ObservationSize(Small()), 3, 1);
+    t.Add(fragments[0]);
+    return t.Update(0);
+  };
+  const UpdateStats ts = update(tppo);
   EXPECT_GT(ts.rollback_fraction, 0);
   EXPECT_LE(ts.rollback_fraction, 1);
   EXPECT_EQ(ts.clip_fraction, 0);
@@ -160,9 +164,7 @@ TEST(PpoTrainer, PpoReportsClippingAndTppoRollbacks) {
   // A clip range of 1e-3: every minibatch after the first moves some ratio past it.
   TrainConfig ppo = SmallConfig(PPO);
   ppo.mutable_ppo()->set_clip(1e-3f);
-  PpoTrainer p(ppo, ObservationSize(Small()), 3, 1);
-  p.Add(fragments[0]);
-  const UpdateStats ps = p.Update(0);
+  const UpdateStats ps = update(ppo);
   EXPECT_EQ(ps.rollback_fraction, 0);
   EXPECT_GT(ps.clip_fraction, 0);
   EXPECT_EQ(ps.alpha, 0);
