@@ -1,5 +1,6 @@
 #include "world/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -44,8 +45,18 @@ class Checker : public FieldChecker {
 void CheckPhysics(const Checker& c, const Physics& p) {
   c.Positive("physics.time_step", p.time_step());
   c.NonNegative("physics.gravity", p.gravity());
-  c.InRange("physics.linear_drag", p.linear_drag(), 0, 0.99);
-  c.InRange("physics.angular_drag", p.angular_drag(), 0, 0.99);
+  c.NonNegative("physics.linear_drag", p.linear_drag());
+  if (p.linear_drag() * p.time_step() >= 1)
+    c.Fail("physics.linear_drag", "must be below 1 / time_step (" +
+                                      Checker::Str(1 / p.time_step()) + "), got " +
+                                      Checker::Str(p.linear_drag()));
+  c.NonNegative("physics.angular_drag", p.angular_drag());
+  const Wind& w = p.wind();
+  c.NonNegative("physics.wind.gust_std", w.gust_std());
+  c.Positive("physics.wind.gust_time", w.gust_time());
+  const bool windy = Norm(ToVec(w.mean())) > 0 || w.gust_std() > 0;
+  if (windy && p.linear_drag() <= 0)
+    c.Fail("physics.wind", "acts through the drag: set physics.linear_drag above 0");
 }
 
 void CheckAgents(const Checker& c, const Agents& a, float arena) {
@@ -55,6 +66,7 @@ void CheckAgents(const Checker& c, const Agents& a, float arena) {
   c.Positive("agents.max_speed", a.max_speed());
   c.Positive("agents.max_acceleration", a.max_acceleration());
   c.Positive("agents.velocity_time_constant", a.velocity_time_constant());
+  c.NonNegative("agents.integral_time", a.integral_time());
   if (a.has_spawn_box()) c.CheckSpawnBox("agents.spawn_box", a.spawn_box(), arena);
 }
 
@@ -122,6 +134,38 @@ void CheckTargets(const Checker& c, const Scenario& s) {
     c.InRange("targets.random_tick.threshold", t.random_tick().threshold(), 0, 1);
   }
   for (int i = 0; i < t.placed_size(); ++i) CheckPlacedTarget(c, s, i);
+}
+
+// events[i]: indices in range, one change of tracking per event, and at least one target
+// tracked at every moment.
+void CheckEvents(const Checker& c, const Scenario& s) {
+  std::vector<char> tracked(s.targets().count(), 1);
+  for (int i = 0; i < s.targets().placed_size(); ++i)
+    tracked[i] = !s.targets().placed(i).inactive();
+  auto count = [&tracked] { return std::count(tracked.begin(), tracked.end(), 1); };
+  if (count() == 0)
+    c.Fail("targets.placed", "every target is inactive; at least one must be tracked");
+  for (int i = 0; i < s.events_size(); ++i) {
+    const Event& e = s.events(i);
+    const std::string path = "events[" + std::to_string(i) + "]";
+    c.NonNegative(path + ".step", e.step());
+    c.NonNegative(path + ".surrounded_for", e.surrounded_for());
+    c.InRange(path + ".target", e.target(), 0, s.targets().count() - 1);
+    if (e.add_target() && e.remove_target())
+      c.Fail(path + ".remove_target", "an event either adds or removes its target");
+    if (e.has_position()) c.Inside(path + ".position", e.position(), s.arena_size());
+    if (e.has_motion()) c.CheckMotion(path + ".motion", e.motion(), s.arena_size());
+    if (e.has_speed()) c.Positive(path + ".speed", e.speed());
+    for (int k = 0; k < e.add_obstacles_size(); ++k)
+      c.InRange(path + ".add_obstacles[" + std::to_string(k) + "]", e.add_obstacles(k), 0,
+                s.obstacles_size() - 1);
+    for (int k = 0; k < e.remove_obstacles_size(); ++k)
+      c.InRange(path + ".remove_obstacles[" + std::to_string(k) + "]", e.remove_obstacles(k), 0,
+                s.obstacles_size() - 1);
+    if (e.add_target()) tracked[e.target()] = 1;
+    if (e.remove_target()) tracked[e.target()] = 0;
+    if (count() == 0) c.Fail(path + ".remove_target", "removes the last tracked target");
+  }
 }
 
 void CheckVoxels(const Checker& c, const Scenario& s) {
@@ -192,6 +236,7 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
     CheckObstacle(c, "obstacles[" + std::to_string(i) + "]", s.obstacles(i), arena);
   CheckRandomObstacles(c, s.random_obstacles(), arena);
   CheckTargets(c, s);
+  CheckEvents(c, s);
   c.Positive("episode_steps", s.episode_steps());
   CheckVoxels(c, s);
   CheckIslands(c, s.islands());

@@ -71,8 +71,9 @@ World::World(const Scenario& scenario, uint64_t seed)
     btRigidBody::btRigidBodyConstructionInfo info(mass, bullet_->agent_states.back().get(),
                                                   bullet_->agent_shape.get(), inertia);
     auto body = std::make_unique<btRigidBody>(info);
-    body->setDamping(scenario.physics().linear_drag(), scenario.physics().angular_drag());
-    body->setAngularFactor(0);  // rotation locked
+    // No Bullet damping: drag is a force of ApplyForces; angular drag is inert, since
+    // rotation is locked.
+    body->setAngularFactor(0);
     body->setActivationState(DISABLE_DEACTIVATION);
     body->setUserIndex(i);
     w.addRigidBody(body.get(), kAgentGroup, kAgentGroup | kObstacleGroup);
@@ -87,12 +88,12 @@ void World::BuildObstacles() {
   bullet_->ClearObstacles();
   state_.obstacle_movers.clear();
   state_.obstacle_geom.clear();
-  state_.grid.Clear();
-  state_.cost_grid.Clear();
+  state_.obstacle_active.clear();
   // Fixed random obstacles are drawn the same at every reset, from the world's seed.
   Rng fixed_rng(seed_ ^ 0x6f627374ULL);
   Rng& rng = model_.scenario.random_obstacles().fixed() ? fixed_rng : state_.rng;
-  auto add = [&](Shape shape, const Vec3f& center, const Vec3f& size, const Motion& motion) {
+  auto add = [&](Shape shape, const Vec3f& center, const Vec3f& size, const Motion& motion,
+                 bool active) {
     const ShapeGeom g = MakeShape(shape, center, size);
     std::unique_ptr<btCollisionShape> s;
     if (shape == SPHERE)
@@ -114,18 +115,16 @@ void World::BuildObstacles() {
       body->setCollisionFlags(body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
       body->setActivationState(DISABLE_DEACTIVATION);
       if (Norm(m.axis) == 0) m.axis = {1, 0, 0};
-    } else {
-      state_.grid.Block(g, model_.radius);
-      state_.cost_grid.Block(g, model_.radius);
     }
-    bullet_->world.addRigidBody(body.get(), kObstacleGroup, kAgentGroup);
+    if (active) bullet_->world.addRigidBody(body.get(), kObstacleGroup, kAgentGroup);
     bullet_->obstacle_shapes.push_back(std::move(s));
     bullet_->obstacles.push_back(std::move(body));
     state_.obstacle_movers.push_back(m);
     state_.obstacle_geom.push_back(g);
+    state_.obstacle_active.push_back(active);
   };
   for (const Obstacle& o : model_.scenario.obstacles())
-    add(o.shape(), ToVec(o.center()), ToVec(o.size()), o.motion());
+    add(o.shape(), ToVec(o.center()), ToVec(o.size()), o.motion(), !o.inactive());
   const RandomObstacles& r = model_.scenario.random_obstacles();
   for (int i = 0; i < r.count(); ++i) {
     const Shape shape = r.shapes_size() == 0 ? BOX : r.shapes(rng.Below(r.shapes_size()));
@@ -147,8 +146,32 @@ void World::BuildObstacles() {
         motion.mutable_axis()->set_z(axis.z);
       }
     }
-    add(shape, center, size, motion);
+    add(shape, center, size, motion, true);
   }
+  BlockStaticObstacles();
+}
+
+void World::BlockStaticObstacles() {
+  state_.grid.Clear();
+  state_.cost_grid.Clear();
+  for (size_t i = 0; i < state_.obstacle_geom.size(); ++i) {
+    if (!state_.obstacle_active[i] || state_.obstacle_movers[i].moving()) continue;
+    state_.grid.Block(state_.obstacle_geom[i], model_.radius);
+    state_.cost_grid.Block(state_.obstacle_geom[i], model_.radius);
+  }
+  for (GeodesicField& f : state_.nav_fields) f.Invalidate();
+  for (GeodesicField& f : state_.cost_fields) f.Invalidate();
+}
+
+void World::SetObstacleActive(int i, bool active) {
+  if (state_.obstacle_active[i] == active) return;
+  state_.obstacle_active[i] = active;
+  btRigidBody* body = bullet_->obstacles[i].get();
+  if (active)
+    bullet_->world.addRigidBody(body, kObstacleGroup, kAgentGroup);
+  else
+    bullet_->world.removeRigidBody(body);
+  if (!state_.obstacle_movers[i].moving()) BlockStaticObstacles();
 }
 
 Vec3f World::RandomFreePosition(const Vec3f& lo, const Vec3f& hi, float clearance,
@@ -159,11 +182,8 @@ Vec3f World::RandomFreePosition(const Vec3f& lo, const Vec3f& hi, float clearanc
          static_cast<float>(state_.rng.Uniform(lo.y, hi.y)),
          static_cast<float>(state_.rng.Uniform(lo.z, hi.z))};
     bool free = true;
-    for (const ShapeGeom& g : state_.obstacle_geom)
-      if (DistanceToShape(g, p) < clearance) {
-        free = false;
-        break;
-      }
+    for (size_t i = 0; i < state_.obstacle_geom.size() && free; ++i)
+      free = !state_.obstacle_active[i] || DistanceToShape(state_.obstacle_geom[i], p) >= clearance;
     if (free && check_agents)
       for (int a = 0; a < model_.num_agents && free; ++a)
         if (a != skip_agent && Distance(state_.agent_pos[a], p) < 2 * model_.radius + 0.1f)
@@ -189,11 +209,13 @@ void World::PlaceTargets() {
     if (Norm(m.axis) == 0) m.axis = {1, 0, 0};
     state_.target_movers.push_back(m);
     state_.target_pos[i] = p;
+    state_.target_active[i] = !(placed && t.placed(i).inactive());
   }
 }
 
 void World::Reset() {
   state_.step = 0;
+  state_.gust = {};
   BuildObstacles();
   PlaceTargets();
   for (int a = 0; a < model_.num_agents; ++a) state_.agent_pos[a] = Vec3f{-1e6f, -1e6f, -1e6f};
@@ -205,8 +227,8 @@ void World::Reset() {
   std::fill(state_.prev_touching_agent.begin(), state_.prev_touching_agent.end(), 0);
   std::fill(state_.prev_target_cluster.begin(), state_.prev_target_cluster.end(), -1);
   state_.events = {};
-  for (GeodesicField& f : state_.nav_fields) f.Invalidate();
-  for (GeodesicField& f : state_.cost_fields) f.Invalidate();
+  state_.next_event = 0;
+  state_.surround_streak = 0;
   AssignIslands(true);
   SenseAll();
   ComputeRewards();
@@ -224,6 +246,7 @@ void World::SetAgentPosition(int agent, const Vec3f& p) {
   body->clearForces();
   state_.agent_pos[agent] = p;
   state_.agent_vel[agent] = {};
+  state_.velocity_integral[agent] = {};  // a new drone's controller starts from rest
 }
 
 void World::SetTargetPosition(int target, const Vec3f& p) {
@@ -245,9 +268,9 @@ void World::MoveTargetsAndObstacles() {
     const Motion& mo = m.motion;
     switch (mo.pattern()) {
       case Motion::OSCILLATE:
-        return Clamp(
-            m.start + m.axis * (mo.amplitude() * std::sin(kTwoPi * t / mo.period() + mo.phase())),
-            lo, hi);
+        return Clamp(m.start + m.axis * (mo.amplitude() *
+                                         std::sin(kTwoPi * (t - m.t0) / mo.period() + mo.phase())),
+                     lo, hi);
       case Motion::WAYPOINTS:
       case Motion::RANDOM_WAYPOINTS: {
         if (m.dwell > 0) {
@@ -282,7 +305,7 @@ void World::MoveTargetsAndObstacles() {
   };
   for (size_t i = 0; i < state_.obstacle_movers.size(); ++i) {
     Mover& m = state_.obstacle_movers[i];
-    if (!m.moving()) continue;
+    if (!m.moving() || !state_.obstacle_active[i]) continue;
     state_.obstacle_geom[i].center = advance(m, state_.obstacle_geom[i].center, false);
     btTransform tr;
     tr.setIdentity();
@@ -291,6 +314,7 @@ void World::MoveTargetsAndObstacles() {
   }
   const RandomTick& tick = model_.scenario.targets().random_tick();
   for (size_t i = 0; i < state_.target_pos.size(); ++i) {
+    if (!state_.target_active[i]) continue;
     Vec3f p = advance(state_.target_movers[i], state_.target_pos[i], true);
     // Section III.A: the random tick relocates a target every `period` ticks when a uniform
     // draw exceeds the threshold.
@@ -302,6 +326,49 @@ void World::MoveTargetsAndObstacles() {
     }
     state_.target_pos[i] = p;
   }
+}
+
+bool World::EventDue(const Event& e) const {
+  return state_.step >= e.step() && state_.surround_streak >= e.surrounded_for();
+}
+
+void World::FireEvents() {
+  const auto& events = model_.scenario.events();
+  while (state_.next_event < events.size() && EventDue(events[state_.next_event])) {
+    const Event& e = events[state_.next_event++];
+    state_.surround_streak = 0;  // the next event's condition counts from now
+    ++state_.events.scheduled;
+    const int t = e.target();
+    if (e.add_target()) state_.target_active[t] = 1;
+    if (e.remove_target()) state_.target_active[t] = 0;
+    if (e.has_position() || e.random_position()) {
+      SetTargetPosition(t, e.has_position() ? ToVec(e.position())
+                                            : RandomFreePosition(model_.target_lo, model_.target_hi,
+                                                                 model_.radius + 0.5f, false, -1));
+    }
+    Mover& m = state_.target_movers[t];
+    if (e.has_motion()) {
+      m = Mover{e.motion(), state_.target_pos[t], Normalized(ToVec(e.motion().axis())),
+                state_.target_pos[t]};
+      if (Norm(m.axis) == 0) m.axis = {1, 0, 0};
+      m.t0 = state_.step * model_.dt;
+    }
+    if (e.has_speed()) m.motion.set_speed(e.speed());
+    for (int i : e.add_obstacles()) SetObstacleActive(i, true);
+    for (int i : e.remove_obstacles()) SetObstacleActive(i, false);
+  }
+}
+
+void World::UpdateSurroundStreak() {
+  int surrounding = 0;
+  for (int a = 0; a < model_.num_agents; ++a) {
+    const float d = Distance(state_.agent_pos[a], state_.target_pos[state_.agent_target[a]]);
+    surrounding += d >= model_.ds && d <= model_.dc;
+  }
+  if (surrounding >= 0.8f * model_.num_agents)
+    ++state_.surround_streak;
+  else
+    state_.surround_streak = 0;
 }
 
 GeodesicField& World::Field(int target, bool navigation, float tolerance) {
@@ -349,11 +416,19 @@ void World::AssignIslands(bool force) {
   const auto& isl = model_.scenario.islands();
   if (!force && state_.step % isl.reassign_period() != 0) return;
   const auto start = std::chrono::steady_clock::now();
+  // Clusters of the tracked targets; the others are in none (-1).
+  int active = 0;
+  for (int j = 0; j < t; ++j)
+    if (state_.target_active[j]) scratch_.active_targets[active++] = j;
+  const std::span<const int> ids(scratch_.active_targets.data(), active);
+  const std::span<int> clusters(scratch_.active_cluster.data(), active);
   state_.num_clusters = ClusterTargets(
-      t, isl.cluster_distance(),
-      [&](int i, int j) { return CostToTarget(state_.target_pos[j], i); }, state_.target_cluster,
+      active, isl.cluster_distance(),
+      [&](int i, int j) { return CostToTarget(state_.target_pos[ids[j]], ids[i]); }, clusters,
       scratch_.marks);
-  ClusterQuotas(n, state_.target_cluster, state_.num_clusters, scratch_.quota);
+  std::fill(state_.target_cluster.begin(), state_.target_cluster.end(), -1);
+  for (int k = 0; k < active; ++k) state_.target_cluster[ids[k]] = clusters[k];
+  ClusterQuotas(n, clusters, state_.num_clusters, scratch_.quota);
   for (int c = 0, slot = 0; c < state_.num_clusters; ++c)
     for (int q = 0; q < scratch_.quota[c]; ++q) scratch_.slot_cluster[slot++] = c;
   // cost[a * n + slot]: distance from agent a to the nearest target of the slot's cluster.
@@ -362,7 +437,7 @@ void World::AssignIslands(bool force) {
     float* row = &scratch_.cost[static_cast<size_t>(a) * n];
     for (int c = 0; c < state_.num_clusters; ++c) scratch_.marks[c] = 0;
     for (int s = 0; s < n; ++s) row[s] = -1;
-    for (int j = 0; j < t; ++j) {
+    for (int j : ids) {
       const float d = CostToTarget(state_.agent_pos[a], j);
       for (int s = 0; s < n; ++s)
         if (scratch_.slot_cluster[s] == state_.target_cluster[j] && (row[s] < 0 || d < row[s]))
@@ -478,7 +553,6 @@ void World::DetectEvents() {
       scratch_.touching_obstacle[ua >= 0 ? ua : ub] = 1;
     }
   }
-  state_.events = {};
   const Rewards& w = model_.scenario.rewards();
   for (int a = 0; a < n; ++a) {
     const Vec3f p = state_.agent_pos[a];
@@ -502,23 +576,56 @@ void World::Respawn(int agent) {
                                              true, agent));
 }
 
-bool World::Step(std::span<const float> actions, std::span<float> obs, std::span<float> rewards) {
+void World::ApplyForces(std::span<const float> actions) {
   const Agents& ag = model_.scenario.agents();
-  const float vmax = ag.max_speed(), amax = ag.max_acceleration();
+  const Physics& ph = model_.scenario.physics();
+  const float vmax = ag.max_speed(), amax = ag.max_acceleration(), mass = ag.mass();
   const float inv_tau = 1.0f / ag.velocity_time_constant();
-  const float g = model_.scenario.physics().gravity();
+  const float ki = ag.integral_time() > 0 ? model_.dt / ag.integral_time() : 0.0f;
+  const Vec3f air = AirVelocity();
   for (int a = 0; a < model_.num_agents; ++a) {
-    // Eq. 4 through a saturated velocity controller with gravity compensation.
+    // Eq. 4 through a saturated PI velocity controller that knows neither gravity nor drag.
     Vec3f u{actions[3 * a], actions[3 * a + 1], actions[3 * a + 2]};
     for (int k = 0; k < 3; ++k) u[k] = std::isfinite(u[k]) ? std::clamp(u[k], -1.0f, 1.0f) : 0.0f;
-    Vec3f acc = (u * vmax - state_.agent_vel[a]) * inv_tau;
+    const Vec3f v = state_.agent_vel[a];
+    const Vec3f e = u * vmax - v;
+    Vec3f& integral = state_.velocity_integral[a];
+    const Vec3f next = integral + e * ki;
+    Vec3f acc = (e + next) * inv_tau;
     const float an = Norm(acc);
-    if (an > amax) acc = acc * (amax / an);
-    acc.z += g;
-    bullet_->agents[a]->applyCentralForce(Bt(acc * ag.mass()));
+    if (an > amax)
+      acc = acc * (amax / an);  // saturated: the integral holds (anti-windup)
+    else
+      integral = next;
+    // Unity's drag on the velocity through the air; Bullet adds gravity itself.
+    const Vec3f drag = (v - air) * (-ph.linear_drag());
+    bullet_->agents[a]->applyCentralForce(Bt((acc + drag) * mass));
   }
+}
+
+Vec3f World::AirVelocity() const {
+  const swarm::Wind& w = model_.scenario.physics().wind();
+  return ToVec(w.mean()) + state_.gust;
+}
+
+void World::AdvanceGusts() {
+  const swarm::Wind& w = model_.scenario.physics().wind();
+  if (w.gust_std() <= 0) return;
+  // Exact Ornstein-Uhlenbeck update over one step: stationary deviation gust_std.
+  const double decay = std::exp(-model_.dt / w.gust_time());
+  const double noise = w.gust_std() * std::sqrt(1.0 - decay * decay);
+  for (int k = 0; k < 3; ++k)
+    state_.gust[k] = static_cast<float>(state_.gust[k] * decay + noise * state_.wind_rng.Normal());
+}
+
+bool World::Step(std::span<const float> actions, std::span<float> obs, std::span<float> rewards) {
+  ApplyForces(actions);
+  AdvanceGusts();
   ++state_.step;
   MoveTargetsAndObstacles();
+  state_.events = {};
+  FireEvents();
+  const bool fired = state_.events.scheduled > 0;
   bullet_->world.stepSimulation(model_.dt, 1, model_.dt);
   for (int a = 0; a < model_.num_agents; ++a) {
     const btRigidBody* body = bullet_->agents[a].get();
@@ -531,11 +638,12 @@ bool World::Step(std::span<const float> actions, std::span<float> obs, std::span
     if (scratch_.outside[a] || (scratch_.touching_obstacle[a] && w.respawn_on_obstacle_collision()))
       Respawn(a);
   }
-  AssignIslands(false);
+  AssignIslands(fired);
   SenseAll();
   ComputeRewards();
+  UpdateSurroundStreak();
   for (int a = 0; a < model_.num_agents; ++a)
-    rewards[a] = state_.terms.swarm[a] + w.multi_swarm_weight() * state_.terms.multi_swarm +
+    rewards[a] = state_.terms.swarm[a] + model_.multi_swarm_weight * state_.terms.multi_swarm +
                  state_.terms.penalty[a];
   Observe(obs);
   return state_.step >= model_.scenario.episode_steps();
@@ -565,7 +673,8 @@ void World::Observe(std::span<float> obs) const {
 std::vector<World::ObstacleView> World::obstacles() const {
   std::vector<ObstacleView> out;
   for (size_t i = 0; i < state_.obstacle_geom.size(); ++i)
-    out.push_back({state_.obstacle_geom[i], state_.obstacle_movers[i].moving()});
+    out.push_back({state_.obstacle_geom[i], state_.obstacle_movers[i].moving(),
+                   static_cast<bool>(state_.obstacle_active[i])});
   return out;
 }
 

@@ -44,6 +44,8 @@ class World {
   std::span<const Vec3f> agent_positions() const { return state_.agent_pos; }
   std::span<const Vec3f> agent_velocities() const { return state_.agent_vel; }
   std::span<const Vec3f> target_positions() const { return state_.target_pos; }
+  // Whether each target is tracked (targets an event removed, or has not added yet, are not).
+  std::span<const char> target_active() const { return state_.target_active; }
   // Target and cluster each agent is assigned to; cluster of each target.
   std::span<const int> agent_target() const { return state_.agent_target; }
   std::span<const int> agent_cluster() const { return state_.agent_cluster; }
@@ -65,6 +67,7 @@ class World {
   struct ObstacleView {
     ShapeGeom geom;
     bool moving;
+    bool active;  // in the world (Obstacle.inactive and events)
   };
   std::vector<ObstacleView> obstacles() const;
 
@@ -100,6 +103,19 @@ class World {
   void ComputeRewards();
   void DetectEvents();
   void Respawn(int agent);
+  // Blocks the grids' voxels of the active static obstacles; invalidates the fields.
+  void BlockStaticObstacles();
+  void SetObstacleActive(int obstacle, bool active);
+  // Scenario events (Scenario.events): whether one is due, firing those due, and the
+  // surround streak their `surrounded_for` counts.
+  bool EventDue(const Event& event) const;
+  void FireEvents();
+  void UpdateSurroundStreak();
+  // Thrust of each agent's velocity controller for `actions`, and drag, as Bullet forces.
+  void ApplyForces(std::span<const float> actions);
+  // The air's velocity: the wind's mean plus the gusts.
+  Vec3f AirVelocity() const;
+  void AdvanceGusts();
 
   const WorldModel model_;
   const uint64_t seed_;  // fixed random obstacles are redrawn from it at every reset

@@ -43,6 +43,9 @@ WorldModel::WorldModel(const Scenario& s)
       tof_directions(TofDirections(tof_count)),
       voxel(EffectiveVoxelSize(s)),
       cost_voxel(2 * EffectiveVoxelSize(s)),
+      multi_swarm_weight(s.rewards().has_multi_swarm_weight() ? s.rewards().multi_swarm_weight()
+                         : s.targets().count() > 1            ? 0.5f
+                                                              : 0.0f),
       observation(s) {
   if (s.agents().has_spawn_box()) {
     spawn_lo = ToVec(s.agents().spawn_box().min());

@@ -58,6 +58,7 @@ struct WorldModel {
   std::vector<Vec3f> tof_directions;  // J unit rays (TofDirections)
   float voxel = 0;                    // edge of the navigation grid's voxels (EffectiveVoxelSize)
   float cost_voxel = 0;               // edge of the assignment-cost grid's voxels, twice as large
+  float multi_swarm_weight = 0;       // w_ms: rewards.multi_swarm_weight or its default
   ObservationLayout observation;
 };
 

@@ -31,6 +31,7 @@ struct StepEvents {
   int obstacle_collisions = 0;  // agents that touched an obstacle
   int agent_collisions = 0;     // agents that started touching another agent
   int exits = 0;                // agents that left the arena
+  int scheduled = 0;            // scenario events (Scenario.events) that fired
 };
 
 // Where an obstacle or a target is along its Motion.
@@ -38,6 +39,7 @@ struct Mover {
   Motion motion;
   Vec3f start, axis, goal;
   int waypoint = 0, dwell = 0;
+  float t0 = 0;  // when the motion began (OSCILLATE's time origin), in seconds
 
   bool moving() const { return motion.pattern() != Motion::STATIC; }
 };
@@ -57,6 +59,13 @@ struct WorldState {
   std::vector<ShapeGeom> obstacle_geom;
   std::vector<Mover> target_movers;
   std::vector<Vec3f> target_pos;
+  // Whether each obstacle is in the world and each target tracked (Obstacle.inactive,
+  // Target.inactive and the events that change them).
+  std::vector<char> obstacle_active, target_active;
+  // Scenario events: the next one to fire, and the consecutive steps with at least 80% of
+  // the agents surrounding since it was armed.
+  int next_event = 0;
+  int surround_streak = 0;
 
   // Static obstacles, inflated by the drone radius, and the per-target fields over them.
   VoxelGrid grid;
@@ -64,6 +73,11 @@ struct WorldState {
   std::vector<GeodesicField> nav_fields, cost_fields;
 
   std::vector<Vec3f> agent_pos, agent_vel;
+  // The velocity controller's integral term of each agent (Agents.integral_time).
+  std::vector<Vec3f> velocity_integral;
+  // Wind gusts (Wind): their own random stream, so that wind leaves every other draw alone.
+  Rng wind_rng;
+  Vec3f gust;
   // Sensors: distance and direction P to the assigned target, ToF readings (num_agents * J).
   std::vector<float> target_dist;
   std::vector<Vec3f> target_dir;
@@ -91,11 +105,12 @@ struct WorldState {
 struct WorldScratch {
   explicit WorldScratch(const WorldModel& model);
 
-  std::vector<int> roots;         // union-find roots of the communication graph
-  std::vector<int> marks;         // max(agents, targets) ints for clustering and numbering
-  std::vector<int> quota;         // agents per cluster
-  std::vector<int> slot_cluster;  // cluster of each assignment column
-  std::vector<float> cost;        // agents x slots assignment costs
+  std::vector<int> roots;  // union-find roots of the communication graph
+  std::vector<int> marks;  // max(agents, targets) ints for clustering and numbering
+  std::vector<int> quota;  // agents per cluster
+  std::vector<int> active_targets, active_cluster;  // the tracked targets and their clusters
+  std::vector<int> slot_cluster;                    // cluster of each assignment column
+  std::vector<float> cost;                          // agents x slots assignment costs
   MinCostAssignment assignment;
   // Contacts and exits detected this step.
   std::vector<char> touching_obstacle, touching_agent, outside;

@@ -7,3 +7,5 @@ add_dependencies(scenario_test swarm_sim)  # runs the binary on bad files
 swarm_test(batch_test batch_test.cpp swarm_world)
 swarm_test(world_model_test world_model_test.cpp swarm_world)
 swarm_test(world_state_test world_state_test.cpp swarm_world)
+swarm_test(physics_test physics_test.cpp swarm_world)
+swarm_test(events_test events_test.cpp swarm_world)
