@@ -56,7 +56,8 @@ World::World(const Scenario& scenario, uint64_t seed)
       seed_(seed),
       state_(model_, seed),
       scratch_(model_),
-      bullet_(std::make_unique<Bullet>()) {
+      bullet_(std::make_unique<Bullet>()),
+      tof_sensors_(model_.tof_directions, model_.sensor_range) {
   const int n = model_.num_agents;
   btDiscreteDynamicsWorld& w = bullet_->world;
   w.setGravity({0, 0, -scenario.physics().gravity()});
@@ -109,6 +110,8 @@ void World::BuildObstacles() {
                                                   s.get());
     auto body = std::make_unique<btRigidBody>(info);
     body->setUserIndex(kObstacleUser);
+    // Its index in obstacle_geom: the ToF sensors map broadphase candidates back to shapes.
+    body->setUserIndex2(static_cast<int>(state_.obstacle_geom.size()));
     Mover m{motion, center, Normalized(ToVec(motion.axis())), center};
     if (m.moving()) {
       body->setCollisionFlags(body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
@@ -401,22 +404,14 @@ void World::AssignIslands(bool force) {
 
 void World::SenseAll() {
   const int n = model_.num_agents;
-  btCollisionWorld& cw = bullet_->world;
   for (int a = 0; a < n; ++a) {
     const Vec3f p = state_.agent_pos[a];
     state_.target_dist[a] = DistanceToTarget(p, state_.agent_target[a], &state_.target_dir[a]);
-    const btVector3 from = Bt(p);
-    for (int j = 0; j < model_.tof_count; ++j) {
-      const btVector3 to = Bt(p + model_.tof_directions[j] * model_.sensor_range);
-      btCollisionWorld::ClosestRayResultCallback hit(from, to);
-      hit.m_collisionFilterGroup = kAgentGroup;
-      hit.m_collisionFilterMask = kObstacleGroup;
-      cw.rayTest(from, to, hit);
-      state_.tof[static_cast<size_t>(a) * model_.tof_count + j] =
-          hit.hasHit()
-              ? TofReading(hit.m_closestHitFraction * model_.sensor_range, model_.sensor_range)
-              : 0;
-    }
+    // Eq. 3: one broadphase query per agent, exact ray-shape distances to the obstacles'
+    // current shapes (Bullet's broadphase AABBs are current after stepSimulation and Reset).
+    tof_sensors_.Read(bullet_->broadphase, kObstacleGroup, state_.obstacle_geom, p,
+                      std::span<float>(state_.tof)
+                          .subspan(static_cast<size_t>(a) * model_.tof_count, model_.tof_count));
   }
   // Communication graph components (union-find over pairs within D_c).
   for (int a = 0; a < n; ++a) state_.component[a] = a;

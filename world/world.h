@@ -10,6 +10,7 @@
 #include "idl/scenario.pb.h"
 #include "world/geodesic.h"
 #include "world/geometry.h"
+#include "world/tof.h"
 #include "world/vec.h"
 #include "world/world_model.h"
 #include "world/world_state.h"
@@ -106,6 +107,7 @@ class World {
   WorldState state_;
   WorldScratch scratch_;
   std::unique_ptr<Bullet> bullet_;
+  TofSensors tof_sensors_;  // Eq. 3's rays and their candidate buffer
 };
 
 }  // namespace swarm

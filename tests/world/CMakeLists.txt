@@ -1,5 +1,6 @@
 swarm_test(geodesic_test geodesic_test.cpp swarm_world)
 swarm_test(sensing_test sensing_test.cpp swarm_world)
+swarm_test(tof_test tof_test.cpp swarm_world)
 swarm_test(islands_test islands_test.cpp swarm_world)
 swarm_test(world_test world_test.cpp swarm_world)
 swarm_test(scenario_test scenario_test.cpp swarm_world)
