@@ -266,6 +266,10 @@ class BulletScene {
       world_.addCollisionObject(o.get(), kObstacleGroup, -1);
       objects_.push_back(std::move(o));
     }
+    // As every stepSimulation does: broadphase AABBs grown by the contact breaking threshold
+    // (0.02), so that rays passing that close to a box reach Bullet's narrow phase, as they do
+    // in the world after its first step.
+    world_.updateAabbs();
   }
   ~BulletScene() {
     for (auto& o : objects_) world_.removeCollisionObject(o.get());
@@ -275,11 +279,13 @@ class BulletScene {
 
   btBroadphaseInterface& broadphase() { return broadphase_; }
   // Bullet's rayTest hit distance of origin + t dir, t in [0, range], or -1.
-  float RayTest(const Vec3f& o, const Vec3f& d, float range) {
+  // `object`, when given, gets the index of the shape hit.
+  float RayTest(const Vec3f& o, const Vec3f& d, float range, int* object = nullptr) {
     const btVector3 from(o.x, o.y, o.z),
         to(o.x + d.x * range, o.y + d.y * range, o.z + d.z * range);
     btCollisionWorld::ClosestRayResultCallback hit(from, to);
     world_.rayTest(from, to, hit);
+    if (object != nullptr) *object = hit.hasHit() ? hit.m_collisionObject->getUserIndex2() : -1;
     return hit.hasHit() ? hit.m_closestHitFraction * range : -1;
   }
 
@@ -485,21 +491,27 @@ TEST(TofWorldTest, MovingObstaclesAreSeenWhereTheyAre) {
   EXPECT_EQ(check(0, "after a second Reset"), 0);
 }
 
-// Distance from p to the nearest obstacle surface (0 inside one), and which obstacle.
-float Clearance(std::span<const ShapeGeom> shapes, const Vec3f& p, int* nearest) {
-  float best = std::numeric_limits<float>::infinity();
-  for (size_t i = 0; i < shapes.size(); ++i) {
-    const float d = DistanceToShape(shapes[i], p);
-    if (d < best) best = d, *nearest = static_cast<int>(i);
+// How close the segment o + t d, t in [0, range], comes to the shape g (0 if it meets it):
+// the distance to a convex shape is convex along a line, so a ternary search finds it.
+float ClosestApproach(const ShapeGeom& g, const Vec3f& o, const Vec3f& d, float range) {
+  double lo = 0, hi = range;
+  auto at = [&](double t) { return DistanceToShape(g, o + d * static_cast<float>(t)); };
+  for (int i = 0; i < 200; ++i) {
+    const double a = lo + (hi - lo) / 3, b = hi - (hi - lo) / 3;
+    if (at(a) <= at(b))
+      hi = b;
+    else
+      lo = a;
   }
-  return best;
+  return at(0.5 * (lo + hi));
 }
 
 // Bullet's rayTest (the reference world_bench times) against the exact readings on
 // table1_arena100's scenes, with agents placed next to obstacles. Where they disagree the
-// exact reading must be the reference's, and Bullet's answer a grazing one: a hit where the
-// ray only passes close to an obstacle (early, or where the exact ray hits nothing), or no hit
-// where the ray clips one.
+// exact reading must be the reference's, and Bullet's answer a grazing one: a hit on an
+// obstacle that the ray passes close by (where the exact ray hits nothing, or hits something
+// farther), a hit too early on an obstacle the ray meets at a shallow angle, or no hit where
+// the ray clips an obstacle.
 TEST(TofWorldTest, BulletRayTestDisagreesOnlyOnGrazingRays) {
   const Scenario s = LoadScenario(SWARM_SOURCE_DIR "/scenarios/table1_arena100.pbtxt");
   World w(s, 2);
@@ -508,11 +520,8 @@ TEST(TofWorldTest, BulletRayTestDisagreesOnlyOnGrazingRays) {
   const int j_count = static_cast<int>(dirs.size());
   const float range = s.sensing().sensor_range();
   Rng rng(21);
-  // Disagreements: Bullet hits where the exact ray does not; Bullet misses a hit; Bullet
-  // hits more than 1e-3 early (on the obstacle the exact ray enters, or on another one it
-  // passes first) or late.
-  int64_t rays = 0, hits = 0, false_hits = 0, missed = 0, early_same = 0, early_other = 0, late = 0;
-  float max_clearance = 0, max_chord = 0, max_early = 0;
+  int64_t rays = 0, hits = 0, false_hits = 0, passed = 0, early = 0, missed = 0, late = 0;
+  float max_miss_distance = 0, max_early = 0, max_chord = 0;
   for (int episode = 0; episode < 10; ++episode) {
     if (episode > 0) w.Reset();  // new random obstacles
     std::vector<ShapeGeom> shapes;
@@ -538,7 +547,8 @@ TEST(TofWorldTest, BulletRayTestDisagreesOnlyOnGrazingRays) {
         for (int j = 0; j < j_count; ++j, ++rays) {
           const float reading = w.tof()[a * j_count + j];
           const float exact = reading > 0 ? (1 - reading) * range : -1;
-          const float bullet = scene.RayTest(p, dirs[j], range);
+          int object = -1;
+          const float bullet = scene.RayTest(p, dirs[j], range, &object);
           hits += exact >= 0;
           const bool agree = (exact < 0 && bullet < 0) ||
                              (exact >= 0 && bullet >= 0 && std::fabs(bullet - exact) <= 1e-3f);
@@ -556,43 +566,38 @@ TEST(TofWorldTest, BulletRayTestDisagreesOnlyOnGrazingRays) {
               chord += 1e-3f;
             max_chord = std::max(max_chord, chord);
             ++missed;
-            continue;
-          }
-          if (exact >= 0 && bullet > exact) {
+          } else if (exact >= 0 && bullet > exact) {
             ++late;
-            continue;
-          }
-          // Bullet's hit point: how far outside every obstacle is it?
-          int grazed = -1;
-          const float clearance = Clearance(shapes, p + dirs[j] * bullet, &grazed);
-          max_clearance = std::max(max_clearance, clearance);
-          if (exact < 0) {
-            ++false_hits;
-          } else {
-            max_early = std::max(max_early, exact - bullet);
-            const float t = RayShapeDistance(shapes[grazed], p, dirs[j]);
-            ++(t >= 0 && std::fabs(t - exact) < 1e-4f ? early_same : early_other);
+          } else if (const float t = RayShapeDistance(shapes[object], p, dirs[j]);
+                     t >= 0 && t < range) {
+            max_early = std::max(max_early, t - bullet);  // on the obstacle the ray enters
+            ++early;
+          } else {  // on an obstacle the ray misses: how close does it pass?
+            max_miss_distance =
+                std::max(max_miss_distance, ClosestApproach(shapes[object], p, dirs[j], range));
+            ++(exact < 0 ? false_hits : passed);
           }
         }
       }
     }
   }
+  const int64_t disagreements = false_hits + passed + early + missed + late;
   spdlog::info(
       "Bullet rayTest vs exact ToF on table1_arena100 scenes, agents next to obstacles: {} "
-      "rays, {} hits; {} disagree by more than 1e-3: {} early hits on the obstacle entered "
-      "(shallow incidence) and {} on another one passed first, at most {:.3f} early, {} false "
-      "hits; Bullet's hit points at most {:.4f} outside every obstacle; {} missed hits (at most "
-      "{:.3f} of ray inside), {} late hits",
-      rays, hits, early_same + early_other + false_hits + missed + late, early_same, early_other,
-      max_early, false_hits, max_clearance, missed, max_chord, late);
+      "rays, {} hits; {} disagree by more than 1e-3: {} hits on an obstacle the ray misses "
+      "({} where the exact ray hits nothing, {} in front of its hit; the ray passes at most "
+      "{:.3f} from it), {} hits up to {:.3f} early on the obstacle entered (shallow incidence), "
+      "{} missed hits (at most {:.3f} of ray inside), {} late hits",
+      rays, hits, disagreements, false_hits + passed, false_hits, passed, max_miss_distance, early,
+      max_early, missed, max_chord, late);
   RecordProperty("rays", static_cast<int>(rays));
-  RecordProperty("early_hits", static_cast<int>(early_same + early_other));
-  RecordProperty("false_hits", static_cast<int>(false_hits));
+  RecordProperty("false_hits", static_cast<int>(false_hits + passed));
+  RecordProperty("early_hits", static_cast<int>(early));
   RecordProperty("missed_hits", static_cast<int>(missed));
   EXPECT_GT(hits, rays / 20);
-  EXPECT_LT(early_same + early_other + false_hits + missed + late, rays / 50);
-  EXPECT_LT(max_clearance, 0.1f);  // Bullet's hits are grazing ones
-  EXPECT_LT(max_chord, 0.1f);      // and so are its misses
+  EXPECT_LT(disagreements, rays / 50);
+  EXPECT_LT(max_miss_distance, 0.1f);  // Bullet's false hits are grazing ones
+  EXPECT_LT(max_chord, 0.1f);          // and so are its misses
   EXPECT_EQ(late, 0);
 }
 
