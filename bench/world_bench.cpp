@@ -4,8 +4,10 @@
 //   FULL       agent-steps/s of World::Step (physics, sensors, observations, rewards, ...)
 //              on table1_arena100, driven by the scripted controller (timed separately).
 //   RAW        the same Bullet scene stepped by Bullet alone: 23 spheres, the episode's
-//              obstacles, stepSimulation(dt, 1, dt), central forces, 23 x 18 ToF rays.
-//              Budget: FULL step time <= 2.0 x RAW step time.
+//              obstacles, stepSimulation(dt, 1, dt), central forces, 23 x 18 ToF rays
+//              with btCollisionWorld::rayTest. Budget: FULL step time <= 0.6 x RAW step
+//              time. The world's own ToF method (world/tof.h) is also timed on the RAW
+//              scene, apart from RAW, and its readings compared with rayTest's.
 //   GEODESIC   share of Step time spent on geodesic distances on exp6c_complex (16 moving
 //              targets, 200 obstacles). Budget: <= 20%. exp3_wall is reported as information.
 //
@@ -26,6 +28,7 @@
 #include "bench/machine.h"
 #include "world/scenario.h"
 #include "world/scripted.h"
+#include "world/tof.h"
 #include "world/world.h"
 
 #ifndef SWARM_SOURCE_DIR
@@ -40,7 +43,7 @@ using swarm::bench::CpuInfo;
 using swarm::bench::LoadAverage;
 using swarm::bench::Seconds;
 
-constexpr double kFullBudget = 2.0;       // full step <= 2.0 x raw
+constexpr double kFullBudget = 0.6;       // full step <= 0.6 x raw
 constexpr double kGeodesicBudget = 0.20;  // geodesic <= 20% of step time
 
 struct Options {
@@ -196,7 +199,9 @@ class RawScene {
       states_.push_back(std::make_unique<btDefaultMotionState>(tr));
       btRigidBody::btRigidBodyConstructionInfo info(0, states_.back().get(), shape.get());
       auto body = std::make_unique<btRigidBody>(info);
+      body->setUserIndex2(static_cast<int>(geoms_.size()));  // for ExactTof only
       world_.addRigidBody(body.get(), kObstacleGroup, kAgentGroup);
+      geoms_.push_back(g);
       shapes_.push_back(std::move(shape));
       obstacles_.push_back(std::move(body));
     }
@@ -245,6 +250,14 @@ class RawScene {
     rays_s_ += Seconds(t1, t2);
   }
 
+  // Not part of RAW: the world's ToF method (one broadphase query per agent, exact ray-shape
+  // tests) on this scene as it is now, readings into `out`.
+  void ExactTof(swarm::TofSensors& tof, std::span<float> out) {
+    const size_t j_count = dirs_.size();
+    for (int a = 0; a < n_; ++a)
+      tof.Read(broadphase_, kObstacleGroup, geoms_, position(a), out.subspan(a * j_count, j_count));
+  }
+
   // Time in the force + stepSimulation part and in the ray part of Step().
   double physics_seconds() const { return physics_s_; }
   double ray_seconds() const { return rays_s_; }
@@ -264,6 +277,7 @@ class RawScene {
   btDiscreteDynamicsWorld world_{&dispatcher_, &broadphase_, &solver_, &config_};
   btSphereShape sphere_;
   std::vector<Vec3f> dirs_;
+  std::vector<swarm::ShapeGeom> geoms_;
   std::vector<std::unique_ptr<btCollisionShape>> shapes_;
   std::vector<std::unique_ptr<btDefaultMotionState>> states_;
   std::vector<std::unique_ptr<btRigidBody>> agents_, obstacles_;
@@ -288,8 +302,11 @@ int64_t Hits(std::span<const float> tof) {
 
 struct Pair {
   double full_s = 0, ctrl_s = 0, reset_s = 0, raw_s = 0, full_geo_s = 0, raw_phys_s = 0,
-         raw_ray_s = 0;
+         raw_ray_s = 0, exact_s = 0;
   int64_t steps = 0, full_hits = 0, raw_hits = 0, rays = 0, respawns = 0;
+  // ExactTof on the RAW scene: readings more than 1e-3 from rayTest's, and how: rayTest's
+  // hit nearer or farther, or only one of the two hits.
+  int64_t raw_nearer = 0, raw_farther = 0, raw_only = 0, exact_only = 0;
   double drift = 0;  // mean |p_raw - p_full| at the episode's end
 };
 
@@ -302,6 +319,8 @@ bool RunFullVsRaw(const Options& o) {
   const int j_count = static_cast<int>(world.tof_directions().size());
   std::vector<float> actions(3 * n), obs(static_cast<size_t>(n) * world.obs_size()), rewards(n);
   std::vector<float> recorded(static_cast<size_t>(steps) * 3 * n);
+  swarm::TofSensors exact_tof(world.tof_directions(), scenario.sensing().sensor_range());
+  std::vector<float> exact(static_cast<size_t>(n) * j_count);
 
   std::printf(
       "\n== FULL vs RAW: %s (arena %.0f, %d agents, %d obstacles, J=%d rays of %.0f, "
@@ -340,6 +359,13 @@ bool RunFullVsRaw(const Options& o) {
         const auto r1 = Clock::now();
         p.raw_s += Seconds(r0, r1);
         p.raw_hits += Hits(raw.tof());
+        raw.ExactTof(exact_tof, exact);
+        p.exact_s += Seconds(r1, Clock::now());
+        for (size_t k = 0; k < exact.size(); ++k) {
+          const float e = exact[k], r = raw.tof()[k];
+          if (std::fabs(e - r) <= 1e-3f) continue;
+          ++(e == 0 ? p.raw_only : r == 0 ? p.exact_only : r > e ? p.raw_nearer : p.raw_farther);
+        }
       }
     }
     p.raw_phys_s += raw.physics_seconds();
@@ -373,7 +399,9 @@ bool RunFullVsRaw(const Options& o) {
     ratios.push_back(p.full_s / p.raw_s);
     total.full_s += p.full_s, total.ctrl_s += p.ctrl_s, total.reset_s += p.reset_s;
     total.full_geo_s += p.full_geo_s, total.raw_phys_s += p.raw_phys_s;
-    total.raw_ray_s += p.raw_ray_s;
+    total.raw_ray_s += p.raw_ray_s, total.exact_s += p.exact_s;
+    total.raw_nearer += p.raw_nearer, total.raw_farther += p.raw_farther;
+    total.raw_only += p.raw_only, total.exact_only += p.exact_only;
     total.raw_s += p.raw_s, total.steps += p.steps, total.rays += p.rays;
     total.full_hits += p.full_hits, total.raw_hits += p.raw_hits, total.respawns += p.respawns;
   }
@@ -388,6 +416,18 @@ bool RunFullVsRaw(const Options& o) {
   std::printf("         of which forces + stepSimulation %.1f us/step, %d ray tests %.1f us/step\n",
               1e6 * total.raw_phys_s / total.steps, n * j_count,
               1e6 * total.raw_ray_s / total.steps);
+  std::printf(
+      "   exact ToF (world/tof.h, what FULL runs) on the RAW scene, not in RAW: %.1f us/step "
+      "for the same rays (%.1fx faster than rayTest)\n",
+      1e6 * total.exact_s / total.steps, total.raw_ray_s / total.exact_s);
+  std::printf(
+      "         readings more than 1e-3 from rayTest's: %lld of %lld (rayTest's hit nearer %lld, "
+      "farther %lld; only rayTest hits %lld, only exact %lld)\n",
+      static_cast<long long>(total.raw_nearer + total.raw_farther + total.raw_only +
+                             total.exact_only),
+      static_cast<long long>(total.rays), static_cast<long long>(total.raw_nearer),
+      static_cast<long long>(total.raw_farther), static_cast<long long>(total.raw_only),
+      static_cast<long long>(total.exact_only));
   std::printf(
       "   FULL's geodesic_seconds: %.1f us/step (%.1f%% of FULL; table1 uses geodesic "
       "distance)\n",
@@ -479,7 +519,8 @@ int main(int argc, char** argv) {
   const bool geo_ok = o.only == "full" || RunGeodesic(o, "exp6c_complex.pbtxt", true);
   if (o.only != "full") RunGeodesic(o, "exp3_wall.pbtxt", false);
   std::printf("\nloadavg:   %s at end\n", LoadAverage().c_str());
-  std::printf("summary:   full step <= 2.0x raw %s; geodesic updates <= 20%% of step time %s\n",
+  std::printf("summary:   full step <= %.1fx raw %s; geodesic updates <= 20%% of step time %s\n",
+              kFullBudget,
               o.only == "geodesic" ? "(not run)"
               : full_ok            ? "PASS"
                                    : "OVER",
