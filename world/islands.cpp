@@ -7,7 +7,12 @@ namespace swarm {
 
 void ClusterQuotas(int agents, std::span<const int> cluster_of_target, int clusters,
                    std::span<int> quota) {
-  const int targets = static_cast<int>(cluster_of_target.size());
+  int targets = 0;
+  for (int t : cluster_of_target) targets += t >= 0;
+  if (targets == 0) {
+    for (int c = 0; c < clusters; ++c) quota[c] = 0;
+    return;
+  }
   int given = 0;
   for (int c = 0; c < clusters; ++c) {
     int size = 0;

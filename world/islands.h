@@ -37,6 +37,7 @@ int ClusterTargets(int targets, float threshold, DistanceFn&& distance, std::spa
 
 // How many agents each cluster gets: proportional to its number of targets, the remainder
 // one each to the clusters with the largest fractional share (ties to the lower index).
+// Targets labelled -1 (inactive) count for no cluster; with none left every quota is 0.
 void ClusterQuotas(int agents, std::span<const int> cluster_of_target, int clusters,
                    std::span<int> quota);
 

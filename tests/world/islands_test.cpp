@@ -84,6 +84,15 @@ TEST(ClusterQuotasTest, TiesGoToLowerIndexAtMostOneEach) {
   EXPECT_EQ(Quotas(9, {0, 1}, 2), (std::vector<int>{5, 4}));
 }
 
+TEST(ClusterQuotasTest, InactiveTargetsCountForNoCluster) {
+  // Cluster 1's only target is inactive: everyone to cluster 0.
+  EXPECT_EQ(Quotas(23, {0, -1}, 2), (std::vector<int>{23, 0}));
+  // 23 over sizes 1 and 1 of 2 active targets (the third is off): {12, 11}.
+  EXPECT_EQ(Quotas(23, {0, -1, 1}, 2), (std::vector<int>{12, 11}));
+  // None active: nobody anywhere.
+  EXPECT_EQ(Quotas(5, {-1, -1}, 2), (std::vector<int>{0, 0}));
+}
+
 TEST(ClusterQuotasTest, RandomSumsToAgentsAndStaysWithinOneOfShare) {
   Rng rng(4);
   for (int trial = 0; trial < 200; ++trial) {
