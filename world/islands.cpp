@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <stdexcept>
 
 namespace swarm {
 
@@ -78,6 +79,305 @@ std::span<const int> MinCostAssignment::Solve(std::span<const float> cost, int n
   }
   for (int j = 1; j <= n; ++j) column_[match_[j] - 1] = j - 1;
   return column_;
+}
+
+namespace {
+
+// Everything an entry says except when it was said.
+bool SameContent(const DecentralisedAssignment::Entry& x, const DecentralisedAssignment::Entry& y) {
+  return x.moved == y.moved && x.target == y.target && x.room_target == y.room_target &&
+         x.pref_target == y.pref_target && x.cost == y.cost && x.room_cost == y.room_cost &&
+         x.pref_cost == y.pref_cost;
+}
+
+}  // namespace
+
+void DecentralisedAssignment::Reset(int agents, int targets) {
+  constexpr int kMax = std::numeric_limits<int16_t>::max();
+  if (agents < 1 || agents > kMax || targets < 1 || targets > kMax)
+    throw std::invalid_argument("DecentralisedAssignment: agents and targets must be in 1..32767");
+  n_ = agents;
+  t_ = targets;
+  clusters_ = 0;
+  tick_ = 0;
+  cur_ = 0;
+  for (std::vector<Entry>& t : tables_) t.assign(static_cast<size_t>(n_) * n_, Entry{});
+  target_.assign(n_, -1);
+  cluster_.assign(n_, -1);
+  switches_.assign(n_, 0);
+  label_.assign(t_, -1);
+  quota_.assign(t_, 0);
+  counts_.assign(t_, 0);
+  sim_target_.assign(n_, -1);
+  order_.assign(n_, 0);
+  key_.assign(n_, 0);
+  learned_.assign(n_, std::numeric_limits<int32_t>::min());
+  heard_.assign(static_cast<size_t>(n_) * n_, std::numeric_limits<int32_t>::min());
+  fixed_.assign(n_, 0);
+  best_cost_.assign(t_, 0);
+  best_target_.assign(t_, -1);
+  moves_last_round_ = 0;
+  repicks_since_round_ = 0;
+  changes_since_round_ = 0;
+  settled_ = false;
+  counters_ = {};
+}
+
+std::span<const DecentralisedAssignment::Entry> DecentralisedAssignment::table(int agent) const {
+  return std::span<const Entry>(tables_[cur_]).subspan(static_cast<size_t>(agent) * n_, n_);
+}
+
+bool DecentralisedAssignment::Active(int target) const {
+  return target >= 0 && (active_.empty() || active_[target] != 0);
+}
+
+int DecentralisedAssignment::NearestIn(int a, int cluster, std::span<const float> cost,
+                                       float* best) const {
+  int nearest = -1;
+  for (int j = 0; j < t_; ++j) {
+    if (label_[j] < 0 || (cluster >= 0 && label_[j] != cluster)) continue;
+    const float c = cost[static_cast<size_t>(a) * t_ + j];
+    if (nearest < 0 || c < *best) nearest = j, *best = c;
+  }
+  return nearest;
+}
+
+bool DecentralisedAssignment::Rewrite(int a, std::span<const float> cost,
+                                      std::span<const int> counts, bool moved) {
+  const float inf = std::numeric_limits<float>::infinity();
+  for (int c = 0; c < clusters_; ++c) best_cost_[c] = inf, best_target_[c] = -1;
+  for (int j = 0; j < t_; ++j) {
+    const int c = label_[j];
+    const float d = cost[static_cast<size_t>(a) * t_ + j];
+    if (c >= 0 && d < best_cost_[c]) best_cost_[c] = d, best_target_[c] = j;
+  }
+  const int own = label_[target_[a]];
+  int pref = -1, room = -1;
+  for (int c = 0; c < clusters_; ++c) {
+    if (c == own || best_target_[c] < 0) continue;
+    if (pref < 0 || best_cost_[c] < best_cost_[pref]) pref = c;
+    if (counts[c] < quota_[c] && (room < 0 || best_cost_[c] < best_cost_[room])) room = c;
+  }
+  Entry& e = tables_[1 - cur_][static_cast<size_t>(a) * n_ + a];
+  Entry w;
+  w.stamp = static_cast<int32_t>(tick_);
+  w.moved = moved || e.stamp < 0 ? w.stamp : e.moved;
+  w.target = static_cast<int16_t>(target_[a]);
+  w.cost = cost[static_cast<size_t>(a) * t_ + target_[a]];
+  if (pref >= 0)
+    w.pref_target = static_cast<int16_t>(best_target_[pref]), w.pref_cost = best_cost_[pref];
+  if (room >= 0)
+    w.room_target = static_cast<int16_t>(best_target_[room]), w.room_cost = best_cost_[room];
+  const bool changed = e.stamp < 0 || !SameContent(e, w);
+  e = w;
+  return changed;
+}
+
+bool DecentralisedAssignment::Consistent(int a, const DecentralisedParams& params) const {
+  const Entry* row = &tables_[1 - cur_][static_cast<size_t>(a) * n_];
+  const int32_t* heard = &heard_[static_cast<size_t>(a) * n_];
+  const int64_t heard_since = tick_ - params.silence_ticks;
+  int64_t last_move = -1, oldest = tick_;
+  for (int k = 0; k < n_; ++k) {
+    if (heard[k] < heard_since) continue;  // unknown, or out of range
+    last_move = std::max<int64_t>(last_move, row[k].moved);
+    oldest = std::min<int64_t>(oldest, row[k].stamp);
+  }
+  return oldest >= last_move && learned_[a] < tick_ - 1;
+}
+
+void DecentralisedAssignment::Move(int k, int target) {
+  const int from = label_[sim_target_[k]], to = label_[target];
+  --counts_[from];
+  ++counts_[to];
+  sim_target_[k] = target;
+}
+
+void DecentralisedAssignment::Decide(int a, const DecentralisedParams& params) {
+  const float hysteresis = params.hysteresis;
+  const std::span<const Entry> row =
+      std::span<const Entry>(tables_[1 - cur_]).subspan(static_cast<size_t>(a) * n_, n_);
+  auto cluster = [&](int target) { return Active(target) ? label_[target] : -1; };
+  for (int c = 0; c < clusters_; ++c) counts_[c] = 0;
+  for (int k = 0; k < n_; ++k) {
+    const Entry& e = row[k];
+    sim_target_[k] = e.stamp >= 0 && cluster(e.target) >= 0 ? e.target : -1;
+    if (sim_target_[k] >= 0) ++counts_[label_[e.target]];
+  }
+  // An agent out of range is counted where it was last heard of, but it takes no part in
+  // moves: it would not hear of them.
+  const int32_t* heard = &heard_[static_cast<size_t>(a) * n_];
+  const int64_t heard_since = tick_ - params.silence_ticks;
+  for (int k = 0; k < n_; ++k) fixed_[k] = heard[k] < heard_since;
+  auto by_key = [&](int i, int j) { return key_[i] < key_[j] || (key_[i] == key_[j] && i < j); };
+  // 1. Balance: the excess of over-quota clusters, smallest switching regret first.
+  int m = 0;
+  for (int k = 0; k < n_; ++k) {
+    if (sim_target_[k] < 0 || fixed_[k]) continue;
+    const int c = label_[sim_target_[k]], d = cluster(row[k].room_target);
+    if (counts_[c] > quota_[c] && d >= 0 && d != c) {
+      order_[m++] = k;
+      key_[k] = row[k].room_cost - row[k].cost;
+    }
+  }
+  std::sort(order_.begin(), order_.begin() + m, by_key);
+  for (int i = 0; i < m; ++i) {
+    const int k = order_[i], c = label_[sim_target_[k]], d = label_[row[k].room_target];
+    if (counts_[c] > quota_[c] && counts_[d] < quota_[d]) Move(k, row[k].room_target);
+  }
+  // 2. Hysteresis: to a cluster with room that is clearly cheaper.
+  m = 0;
+  for (int k = 0; k < n_; ++k) {
+    if (sim_target_[k] < 0 || fixed_[k] || sim_target_[k] != row[k].target) continue;
+    const int c = label_[sim_target_[k]], d = cluster(row[k].room_target);
+    if (d >= 0 && d != c && row[k].room_cost < (1 - hysteresis) * row[k].cost) {
+      order_[m++] = k;
+      key_[k] = row[k].room_cost - row[k].cost;
+    }
+  }
+  std::sort(order_.begin(), order_.begin() + m, by_key);
+  for (int i = 0; i < m; ++i) {
+    const int k = order_[i], d = label_[row[k].room_target];
+    if (counts_[d] < quota_[d]) Move(k, row[k].room_target);
+  }
+  // 3. Swaps between two clusters each of whose agents prefers the other's, largest gains
+  // paired first.
+  m = 0;
+  for (int k = 0; k < n_; ++k) {
+    if (sim_target_[k] < 0 || fixed_[k] || sim_target_[k] != row[k].target) continue;
+    const int c = label_[sim_target_[k]], d = cluster(row[k].pref_target);
+    if (d >= 0 && d != c) {
+      order_[m++] = k;
+      key_[k] = row[k].cost - row[k].pref_cost;
+    }
+  }
+  auto from = [&](int k) { return label_[sim_target_[k]]; };
+  auto to = [&](int k) { return label_[row[k].pref_target]; };
+  auto pair_lo = [&](int k) { return std::min(from(k), to(k)); };
+  auto pair_hi = [&](int k) { return std::max(from(k), to(k)); };
+  std::sort(order_.begin(), order_.begin() + m, [&](int i, int j) {
+    if (pair_lo(i) != pair_lo(j)) return pair_lo(i) < pair_lo(j);
+    if (pair_hi(i) != pair_hi(j)) return pair_hi(i) < pair_hi(j);
+    if (from(i) != from(j)) return from(i) < from(j);
+    return key_[i] > key_[j] || (key_[i] == key_[j] && i < j);
+  });
+  for (int begin = 0; begin < m;) {
+    int end = begin, split = begin;
+    while (end < m && pair_lo(order_[end]) == pair_lo(order_[begin]) &&
+           pair_hi(order_[end]) == pair_hi(order_[begin]))
+      ++end;
+    while (split < end && from(order_[split]) == pair_lo(order_[begin])) ++split;
+    for (int i = begin, j = split; i < split && j < end; ++i, ++j) {
+      const int k1 = order_[i], k2 = order_[j];
+      if (key_[k1] + key_[k2] <= hysteresis * (row[k1].cost + row[k2].cost)) break;
+      sim_target_[k1] = row[k1].pref_target;
+      sim_target_[k2] = row[k2].pref_target;
+    }
+    begin = end;
+  }
+}
+
+void DecentralisedAssignment::Step(const DecentralisedParams& params,
+                                   const IslandObservation& obs) {
+  active_ = obs.active;
+  clusters_ = obs.num_clusters;
+  int live = 0;
+  for (int j = 0; j < t_; ++j) {
+    label_[j] = Active(j) ? obs.target_cluster[j] : -1;
+    live += label_[j] >= 0;
+  }
+  if (live == 0) return;
+  ClusterQuotas(n_, label_, clusters_, quota_);
+  const std::vector<Entry>& sent = tables_[cur_];
+  std::vector<Entry>& table = tables_[1 - cur_];
+  const size_t n = n_;
+  // Receive what the neighbours broadcast at the tick before; the newest stamp wins.
+  const float range2 = params.comm_range * params.comm_range;
+  for (int a = 0; a < n_; ++a) {
+    Entry* row = &table[a * n];
+    std::copy_n(&sent[a * n], n, row);
+    for (int b = 0; b < n_; ++b) {
+      const Vec3f d = obs.agent_pos[a] - obs.agent_pos[b];
+      if (b == a || Dot(d, d) > range2) continue;
+      ++counters_.receptions;
+      const Entry* heard = &sent[b * n];
+      for (size_t k = 0; k < n; ++k) {
+        if (heard[k].stamp < 0) continue;
+        ++counters_.entries_received;
+        if (heard[k].stamp <= row[k].stamp) continue;
+        if (row[k].stamp < 0) learned_[a] = tick_;
+        heard_[a * n + k] = static_cast<int32_t>(tick_);
+        changes_since_round_ += row[k].stamp < 0 || !SameContent(row[k], heard[k]);
+        row[k] = heard[k];
+      }
+    }
+  }
+  // Own entries; an agent whose target is gone (or that has none yet) picks the nearest.
+  for (int a = 0; a < n_; ++a) {
+    Entry& own = table[a * n + a];
+    own.stamp = static_cast<int32_t>(tick_);
+    heard_[a * n + a] = own.stamp;
+    if (Active(target_[a]) && label_[target_[a]] >= 0) continue;
+    float best = 0;
+    if (target_[a] >= 0) ++counters_.repicks, ++repicks_since_round_;
+    target_[a] = NearestIn(a, -1, obs.cost, &best);
+    own.target = static_cast<int16_t>(target_[a]);
+    for (int c = 0; c < clusters_; ++c) counts_[c] = 0;
+    for (size_t k = 0; k < n; ++k) {
+      const int j = table[a * n + k].target;
+      if (table[a * n + k].stamp >= 0 && Active(j) && label_[j] >= 0) ++counts_[label_[j]];
+    }
+    changes_since_round_ += Rewrite(a, obs.cost, counts_, true);
+  }
+  // A round: every agent runs the greedy over its own table and follows its own outcome.
+  if (tick_ % params.period == 0) {
+    int moves = 0, waits = 0;
+    int64_t rewrites = 0;
+    for (int a = 0; a < n_; ++a) {
+      if (!Consistent(a, params)) {
+        ++waits;
+        continue;
+      }
+      Decide(a, params);
+      const int before = label_[target_[a]], after = label_[sim_target_[a]];
+      float best = 0;
+      target_[a] = NearestIn(a, after, obs.cost, &best);
+      if (after != before) ++moves, ++switches_[a];
+      rewrites += Rewrite(a, obs.cost, counts_, after != before);
+    }
+    counters_.moves += moves;
+    counters_.waits += waits;
+    settled_ = moves == 0 && waits == 0 && repicks_since_round_ == 0 && changes_since_round_ == 0 &&
+               rewrites == 0;
+    moves_last_round_ = moves;
+    repicks_since_round_ = 0;
+    changes_since_round_ = 0;
+  }
+  // Broadcast.
+  for (int a = 0; a < n_; ++a) {
+    cluster_[a] = label_[target_[a]];
+    int64_t known = 0;
+    for (size_t k = 0; k < n; ++k) known += table[a * n + k].stamp >= 0;
+    ++counters_.messages;
+    counters_.entries_sent += known;
+    counters_.bytes_sent += kHeaderBytes + known * kEntryBytes;
+  }
+  ++counters_.ticks;
+  counters_.agent_ticks += n_;
+  cur_ = 1 - cur_;
+  ++tick_;
+}
+
+int DecentralisedAssignment::Settle(const DecentralisedParams& params, const IslandObservation& obs,
+                                    int max_ticks) {
+  int ticks = 0;
+  while (ticks < max_ticks) {
+    const bool round = tick_ % params.period == 0;
+    Step(params, obs);
+    ++ticks;
+    if (round && settled_) break;
+  }
+  return ticks;
 }
 
 }  // namespace swarm
