@@ -108,6 +108,8 @@ void DecentralisedAssignment::Reset(int agents, int targets) {
   label_.assign(t_, -1);
   quota_.assign(t_, 0);
   counts_.assign(t_, 0);
+  shed_.assign(t_, 0);
+  admit_.assign(t_, 0);
   sim_target_.assign(n_, -1);
   order_.assign(n_, 0);
   key_.assign(n_, 0);
@@ -208,7 +210,24 @@ void DecentralisedAssignment::Decide(int a, const DecentralisedParams& params) {
   // moves: it would not hear of them.
   const int32_t* heard = &heard_[static_cast<size_t>(a) * n_];
   const int64_t heard_since = tick_ - params.silence_ticks;
-  for (int k = 0; k < n_; ++k) fixed_[k] = heard[k] < heard_since;
+  int known = 0, in_range = 0;
+  for (int c = 0; c < clusters_; ++c) shed_[c] = 0;
+  for (int k = 0; k < n_; ++k) {
+    fixed_[k] = heard[k] < heard_since;
+    if (sim_target_[k] < 0) continue;
+    ++known;
+    if (!fixed_[k]) ++in_range, ++shed_[label_[sim_target_[k]]];
+  }
+  // What this agent's group may do: the share of a cluster's excess that its members in range
+  // hold, and the share of a cluster's room that the group's size is of the swarm, rounded
+  // down, so that groups that cannot hear each other never move more than is missing (a lone
+  // agent of a large over-quota cluster does not move: it waits until it meets the others).
+  for (int c = 0; c < clusters_; ++c) {
+    const int excess = std::max(0, counts_[c] - quota_[c]);
+    const int room = std::max(0, quota_[c] - counts_[c]);
+    shed_[c] = shed_[c] == counts_[c] ? excess : excess * shed_[c] / std::max(1, counts_[c]);
+    admit_[c] = in_range == known ? room : room * in_range / std::max(1, known);
+  }
   auto by_key = [&](int i, int j) { return key_[i] < key_[j] || (key_[i] == key_[j] && i < j); };
   // 1. Balance: the excess of over-quota clusters, smallest switching regret first.
   int m = 0;
@@ -223,7 +242,10 @@ void DecentralisedAssignment::Decide(int a, const DecentralisedParams& params) {
   std::sort(order_.begin(), order_.begin() + m, by_key);
   for (int i = 0; i < m; ++i) {
     const int k = order_[i], c = label_[sim_target_[k]], d = label_[row[k].room_target];
-    if (counts_[c] > quota_[c] && counts_[d] < quota_[d]) Move(k, row[k].room_target);
+    if (shed_[c] > 0 && admit_[d] > 0) {
+      Move(k, row[k].room_target);
+      --shed_[c], --admit_[d];
+    }
   }
   // 2. Hysteresis: to a cluster with room that is clearly cheaper.
   m = 0;
@@ -238,7 +260,10 @@ void DecentralisedAssignment::Decide(int a, const DecentralisedParams& params) {
   std::sort(order_.begin(), order_.begin() + m, by_key);
   for (int i = 0; i < m; ++i) {
     const int k = order_[i], d = label_[row[k].room_target];
-    if (counts_[d] < quota_[d]) Move(k, row[k].room_target);
+    if (admit_[d] > 0) {
+      Move(k, row[k].room_target);
+      --admit_[d];
+    }
   }
   // 3. Swaps between two clusters each of whose agents prefers the other's, largest gains
   // paired first.

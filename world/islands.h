@@ -121,6 +121,9 @@ struct IslandObservation {
 //      state, no one has room: without swaps the assignment could not follow moving
 //      targets.)
 // Agents out of range are counted but take no part: they would not hear of the decision.
+// And a group acts only for its share: it moves out of a cluster at most the part of the
+// excess that its members hold, and into one at most the part of the room that its size is
+// of the swarm, rounded down (a lone agent of an over-quota cluster waits to meet others).
 // The agent then tracks the nearest target of its cluster and rewrites its entry from its
 // current costs and the counts the greedy predicts; entries change only at rounds (and
 // re-picks), so that between rounds the tables of a connected group converge to the same
@@ -225,6 +228,7 @@ class DecentralisedAssignment {
   std::span<const uint8_t> active_;  // valid within Step
   std::vector<int> label_, quota_;   // cluster of each target (-1 inactive), quotas
   std::vector<int> counts_, sim_target_, order_;
+  std::vector<int> shed_, admit_;  // per cluster: moves out and in this agent's group may make
   std::vector<float> key_;
   std::vector<uint8_t> fixed_;    // out of range: takes no part in moves
   std::vector<int64_t> learned_;  // the tick each agent last heard of a new agent

@@ -232,7 +232,8 @@ void World::Reset() {
   state_.events = {};
   state_.next_event = 0;
   state_.surround_streak = 0;
-  AssignIslands(true);
+  state_.islands.Reset(model_.num_agents, model_.num_targets);
+  AssignIslands(true, true);
   SenseAll();
   ComputeRewards();
 }
@@ -259,7 +260,7 @@ void World::SetTargetPosition(int target, const Vec3f& p) {
 }
 
 void World::Sense() {
-  AssignIslands(true);
+  AssignIslands(true, true);
   SenseAll();
   ComputeRewards();
 }
@@ -406,19 +407,37 @@ float World::DistanceToTarget(const Vec3f& p, int target, Vec3f* direction) {
 
 float World::CostToTarget(const Vec3f& p, int target) {
   const Vec3f goal = state_.target_pos[target];
-  if (model_.scenario.distance() == GEODESIC && !state_.cost_grid.LineOfSight(p, goal)) {
-    const float d = Field(target, false, model_.scenario.islands().cost_staleness())
-                        .CostAt(p, model_.scenario.islands().cost_horizon());
+  const float euclidean = Distance(p, goal);
+  const float horizon = model_.scenario.islands().cost_horizon();
+  // Beyond the horizon the cost is its lower bound, the Euclidean distance: no field, and no
+  // line of sight, needed.
+  if (model_.scenario.distance() == GEODESIC && euclidean < horizon &&
+      !state_.cost_grid.LineOfSight(p, goal)) {
+    const float d =
+        Field(target, false, model_.scenario.islands().cost_staleness()).CostAt(p, horizon);
     if (d >= 0) return d;
   }
-  return Distance(p, goal);
+  return euclidean;
 }
 
-void World::AssignIslands(bool force) {
-  const int t = num_targets(), n = model_.num_agents;
+void World::AssignIslands(bool recluster, bool settle) {
   const auto& isl = model_.scenario.islands();
-  if (!force && state_.step % isl.reassign_period() != 0) return;
+  const bool period = state_.step % isl.reassign_period() == 0;
   const auto start = std::chrono::steady_clock::now();
+  if (recluster || settle || period) ClusterActiveTargets();
+  if (isl.assignment() == Islands::CENTRAL)
+    AssignCentrally(recluster || settle);
+  else
+    AssignDecentrally(recluster, settle);
+  if (model_.scenario.distance() == GEODESIC)
+    state_.geodesic_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() -
+        state_.assignment_seconds;
+  state_.assignment_seconds = 0;
+}
+
+void World::ClusterActiveTargets() {
+  const int t = num_targets();
   // Clusters of the tracked targets; the others are in none (-1).
   int active = 0;
   for (int j = 0; j < t; ++j)
@@ -426,19 +445,55 @@ void World::AssignIslands(bool force) {
   const std::span<const int> ids(scratch_.active_targets.data(), active);
   const std::span<int> clusters(scratch_.active_cluster.data(), active);
   state_.num_clusters = ClusterTargets(
-      active, isl.cluster_distance(),
+      active, model_.scenario.islands().cluster_distance(),
       [&](int i, int j) { return CostToTarget(state_.target_pos[ids[j]], ids[i]); }, clusters,
       scratch_.marks);
   std::fill(state_.target_cluster.begin(), state_.target_cluster.end(), -1);
   for (int k = 0; k < active; ++k) state_.target_cluster[ids[k]] = clusters[k];
-  ClusterQuotas(n, clusters, state_.num_clusters, scratch_.quota);
+  scratch_.num_active = active;
+}
+
+void World::AssignDecentrally(bool recluster, bool settle) {
+  const int t = num_targets(), n = model_.num_agents;
+  const auto& isl = model_.scenario.islands();
+  // Each agent measures its costs every reassign_period steps, the agents in turn.
+  for (int a = 0; a < n; ++a) {
+    if (!recluster && !settle && (state_.step + a) % isl.reassign_period() != 0) continue;
+    for (int j = 0; j < t; ++j)
+      state_.island_cost[static_cast<size_t>(a) * t + j] =
+          state_.target_active[j] ? CostToTarget(state_.agent_pos[a], j) : 0.0f;
+  }
+  const DecentralisedParams params{isl.reassign_period(), isl.hysteresis(), model_.dc};
+  // At reset the swarm is on the launch pad, where everyone hears everyone.
+  const IslandObservation obs{state_.island_cost, state_.target_cluster, state_.num_clusters,
+                              state_.target_active,
+                              state_.step == 0 ? scratch_.launch_pad : state_.agent_pos};
+  const auto start = std::chrono::steady_clock::now();
+  if (settle)
+    state_.islands.Settle(params, obs, 50 * isl.reassign_period());
+  else
+    state_.islands.Step(params, obs);
+  state_.assignment_seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::copy(state_.islands.agent_target().begin(), state_.islands.agent_target().end(),
+            state_.agent_target.begin());
+  std::copy(state_.islands.agent_cluster().begin(), state_.islands.agent_cluster().end(),
+            state_.agent_cluster.begin());
+}
+
+void World::AssignCentrally(bool force) {
+  const int t = num_targets(), n = model_.num_agents;
+  const auto& isl = model_.scenario.islands();
+  if (!force && state_.step % isl.reassign_period() != 0) return;
+  const std::span<const int> ids(scratch_.active_targets.data(), scratch_.num_active);
+  ClusterQuotas(n, std::span<const int>(scratch_.active_cluster.data(), scratch_.num_active),
+                state_.num_clusters, scratch_.quota);
   for (int c = 0, slot = 0; c < state_.num_clusters; ++c)
     for (int q = 0; q < scratch_.quota[c]; ++q) scratch_.slot_cluster[slot++] = c;
   // cost[a * n + slot]: distance from agent a to the nearest target of the slot's cluster.
   float current = 0;
   for (int a = 0; a < n; ++a) {
     float* row = &scratch_.cost[static_cast<size_t>(a) * n];
-    for (int c = 0; c < state_.num_clusters; ++c) scratch_.marks[c] = 0;
     for (int s = 0; s < n; ++s) row[s] = -1;
     for (int j : ids) {
       const float d = CostToTarget(state_.agent_pos[a], j);
@@ -455,7 +510,10 @@ void World::AssignIslands(bool force) {
   const bool clusters_changed =
       !std::equal(state_.target_cluster.begin(), state_.target_cluster.end(),
                   state_.prev_target_cluster.begin());
+  const auto start = std::chrono::steady_clock::now();
   std::span<const int> column = scratch_.assignment.Solve(scratch_.cost, n);
+  state_.assignment_seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   float best = 0;
   for (int a = 0; a < n; ++a) best += scratch_.cost[static_cast<size_t>(a) * n + column[a]];
   if (clusters_changed || best < (1.0f - isl.hysteresis()) * current) {
@@ -472,9 +530,6 @@ void World::AssignIslands(bool force) {
       if (best_d < 0 || d < best_d) best_d = d, state_.agent_target[a] = j;
     }
   }
-  if (model_.scenario.distance() == GEODESIC)
-    state_.geodesic_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 void World::SenseAll() {
@@ -633,7 +688,7 @@ bool World::Step(std::span<const float> actions, std::span<float> obs, std::span
     if (scratch_.outside[a] || (scratch_.touching_obstacle[a] && w.respawn_on_obstacle_collision()))
       Respawn(a);
   }
-  AssignIslands(fired);
+  AssignIslands(fired, false);
   SenseAll();
   ComputeRewards();
   UpdateSurroundStreak();

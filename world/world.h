@@ -46,7 +46,7 @@ class World {
   std::span<const Vec3f> agent_velocities() const { return state_.agent_vel; }
   std::span<const Vec3f> target_positions() const { return state_.target_pos; }
   // Whether each target is tracked (targets an event removed, or has not added yet, are not).
-  std::span<const char> target_active() const { return state_.target_active; }
+  std::span<const uint8_t> target_active() const { return state_.target_active; }
   // Target and cluster each agent is assigned to; cluster of each target.
   std::span<const int> agent_target() const { return state_.agent_target; }
   std::span<const int> agent_cluster() const { return state_.agent_cluster; }
@@ -64,6 +64,8 @@ class World {
   int num_components() const { return state_.num_components; }
   const RewardTerms& reward_terms() const { return state_.terms; }
   const StepEvents& events() const { return state_.events; }
+  // The decentralised assignment's state and message counters (Islands.assignment).
+  const DecentralisedAssignment& islands() const { return state_.islands; }
 
   struct ObstacleView {
     ShapeGeom geom;
@@ -72,8 +74,9 @@ class World {
   };
   std::vector<ObstacleView> obstacles() const;
 
-  // Seconds spent on geodesic distances (line-of-sight tests, field searches and the
-  // assignment that uses them) since construction, and fields started (for benchmarks).
+  // Seconds spent on geodesic distances (line-of-sight tests and field searches, for
+  // navigation, clustering and assignment costs; not the assignment's own solving) since
+  // construction, and fields started (for benchmarks).
   double geodesic_seconds() const { return state_.geodesic_seconds; }
   int64_t geodesic_updates() const { return state_.geodesic_updates; }
   // Times the position randomiser found no free spot and used its last candidate.
@@ -99,7 +102,12 @@ class World {
   GeodesicField& Field(int target, bool navigation, float tolerance);
   float DistanceToTarget(const Vec3f& p, int target, Vec3f* direction);
   float CostToTarget(const Vec3f& p, int target);
-  void AssignIslands(bool force);
+  // Island modelling. `recluster`: clusters and every agent's costs now (an event fired);
+  // `settle`: the decentralised swarm gossips until it agrees (reset, Sense()).
+  void AssignIslands(bool recluster, bool settle);
+  void ClusterActiveTargets();
+  void AssignCentrally(bool force);
+  void AssignDecentrally(bool recluster, bool settle);
   void SenseAll();
   void ComputeRewards();
   void DetectEvents();

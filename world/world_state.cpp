@@ -23,11 +23,13 @@ WorldState::WorldState(const WorldModel& model, uint64_t seed)
       agent_cluster(model.num_agents, 0),
       target_cluster(model.num_targets, 0),
       prev_target_cluster(model.num_targets, -1),
+      island_cost(static_cast<size_t>(model.num_agents) * model.num_targets),
       component(model.num_agents),
       prev_touching_agent(model.num_agents) {
   if (model.scenario.distance() == GEODESIC)
     for (int i = 0; i < model.num_targets; ++i)
       nav_fields[i].Prepare(grid), cost_fields[i].Prepare(cost_grid);
+  islands.Reset(model.num_agents, model.num_targets);
   for (auto* v :
        {&terms.navigation, &terms.organisation, &terms.safety, &terms.swarm, &terms.penalty})
     v->assign(model.num_agents, 0);
@@ -39,6 +41,7 @@ WorldScratch::WorldScratch(const WorldModel& model)
       quota(model.num_targets),
       active_targets(model.num_targets),
       active_cluster(model.num_targets),
+      launch_pad(model.num_agents),
       slot_cluster(model.num_agents),
       cost(static_cast<size_t>(model.num_agents) * model.num_agents),
       touching_obstacle(model.num_agents),

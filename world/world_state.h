@@ -61,7 +61,7 @@ struct WorldState {
   std::vector<Vec3f> target_pos;
   // Whether each obstacle is in the world and each target tracked (Obstacle.inactive,
   // Target.inactive and the events that change them).
-  std::vector<char> obstacle_active, target_active;
+  std::vector<uint8_t> obstacle_active, target_active;
   // Scenario events: the next one to fire, and the consecutive steps with at least 80% of
   // the agents surrounding since it was armed.
   int next_event = 0;
@@ -87,6 +87,10 @@ struct WorldState {
   // clusters the current assignment was made for (-1 before the first).
   std::vector<int> agent_target, agent_cluster, target_cluster, prev_target_cluster;
   int num_clusters = 0;
+  // The decentralised assignment (Islands.assignment), and the costs it reads: agent x
+  // target, each agent's row refreshed every reassign_period steps, staggered.
+  DecentralisedAssignment islands;
+  std::vector<float> island_cost;
   // Communication graph: component of each agent, and their number.
   std::vector<int> component;
   int num_components = 0;
@@ -97,6 +101,7 @@ struct WorldState {
 
   // Counters for benchmarks (World's accessors of the same names say what they count).
   double geodesic_seconds = 0;
+  double assignment_seconds = 0;  // within one AssignIslands: solving, not geodesic costs
   int64_t geodesic_updates = 0;
   int64_t spawn_failures = 0;
 };
@@ -109,8 +114,10 @@ struct WorldScratch {
   std::vector<int> marks;  // max(agents, targets) ints for clustering and numbering
   std::vector<int> quota;  // agents per cluster
   std::vector<int> active_targets, active_cluster;  // the tracked targets and their clusters
-  std::vector<int> slot_cluster;                    // cluster of each assignment column
-  std::vector<float> cost;                          // agents x slots assignment costs
+  int num_active = 0;                               // active_targets' length
+  std::vector<Vec3f> launch_pad;  // num_agents equal positions: everyone hears everyone
+  std::vector<int> slot_cluster;  // cluster of each assignment column
+  std::vector<float> cost;        // agents x slots assignment costs
   MinCostAssignment assignment;
   // Contacts and exits detected this step.
   std::vector<char> touching_obstacle, touching_agent, outside;

@@ -95,41 +95,50 @@ TEST(Events, SurroundedForWaitsForTheStreakAfterTheEventBefore) {
 }
 
 // A target that starts inactive is tracked only once added, and the swarm splits over the
-// two clusters; once it is removed, everyone tracks the first again.
+// two clusters (the central assignment at once; the decentralised one once the scattered
+// agents have met, in 130 steps here); once it is removed, everyone tracks the first again
+// at once.
 TEST(Events, AddAndRemoveATarget) {
-  Scenario s = Base(10);
-  s.mutable_targets()->set_count(2);
-  Target* t = s.mutable_targets()->add_placed();
-  Set(t->mutable_position(), {20, 20, 38});
-  t->set_inactive(true);
-  Event* add = s.add_events();
-  add->set_step(10);
-  add->set_target(1);
-  add->set_add_target(true);
-  Event* remove = s.add_events();
-  remove->set_step(20);
-  remove->set_target(1);
-  remove->set_remove_target(true);
-  ValidateScenario(s, nullptr);
-  World w(s, 1);
-  auto on = [&](int target) {
-    int n = 0;
-    for (int x : w.agent_target()) n += x == target;
-    return n;
-  };
-  EXPECT_EQ(w.num_clusters(), 1);
-  EXPECT_EQ(on(0), 10);
-  StepUntil(&w, 9, [](const World&) { return false; });
-  EXPECT_EQ(on(0), 10);
-  StepUntil(&w, 1, [](const World&) { return false; });  // step 10: added
-  EXPECT_TRUE(w.target_active()[1]);
-  EXPECT_EQ(w.num_clusters(), 2);
-  EXPECT_EQ(on(0), 5);
-  EXPECT_EQ(on(1), 5);
-  StepUntil(&w, 10, [](const World&) { return false; });  // step 20: removed
-  EXPECT_FALSE(w.target_active()[1]);
-  EXPECT_EQ(w.num_clusters(), 1);
-  EXPECT_EQ(on(0), 10);
+  for (const auto mode : {Islands::CENTRAL, Islands::DECENTRALISED}) {
+    SCOPED_TRACE(Islands::Assignment_Name(mode));
+    Scenario s = Base(10);
+    s.mutable_islands()->set_assignment(mode);
+    s.mutable_targets()->set_count(2);
+    Target* t = s.mutable_targets()->add_placed();
+    Set(t->mutable_position(), {20, 20, 38});
+    t->set_inactive(true);
+    Event* add = s.add_events();
+    add->set_step(10);
+    add->set_target(1);
+    add->set_add_target(true);
+    Event* remove = s.add_events();
+    remove->set_step(400);
+    remove->set_target(1);
+    remove->set_remove_target(true);
+    ValidateScenario(s, nullptr);
+    World w(s, 1);
+    auto on = [&](int target) {
+      int n = 0;
+      for (int x : w.agent_target()) n += x == target;
+      return n;
+    };
+    EXPECT_EQ(w.num_clusters(), 1);
+    EXPECT_EQ(on(0), 10);
+    StepUntil(&w, 9, [](const World&) { return false; });
+    EXPECT_EQ(on(0), 10);
+    StepUntil(&w, 1, [](const World&) { return false; });  // step 10: added
+    EXPECT_TRUE(w.target_active()[1]);
+    EXPECT_EQ(w.num_clusters(), 2);
+    const int split = StepUntil(&w, 389, [&](const World&) { return on(1) == 5; });
+    if (mode == Islands::CENTRAL) EXPECT_EQ(split, 1);
+    EXPECT_EQ(on(0), 5);
+    EXPECT_EQ(on(1), 5);
+    StepUntil(&w, 390 - split, [](const World&) { return false; });  // step 400: removed
+    EXPECT_EQ(w.step(), 400);
+    EXPECT_FALSE(w.target_active()[1]);
+    EXPECT_EQ(w.num_clusters(), 1);
+    EXPECT_EQ(on(0), 10);
+  }
 }
 
 // A new motion starts where the target is; a new speed changes the current motion's pace.

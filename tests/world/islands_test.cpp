@@ -434,6 +434,34 @@ TEST(DecentralisedAssignmentTest, GroupsThatMetBeforeKeepTheQuotasAfterTheySplit
   EXPECT_TRUE(d.settled());
 }
 
+// Agents that cannot hear each other act only for their share: a lone agent of an
+// over-quota cluster holds 1/10 of its excess of 5, rounded down to nothing, so scattered
+// agents do not all leave at once (each would otherwise see the excess and take it on
+// itself); once they meet, the group sheds exactly the excess.
+TEST(DecentralisedAssignmentTest, ScatteredAgentsWaitUntilTheyMeet) {
+  const DecentralisedParams params;
+  Swarm s;
+  s.agents = Grid(10, {-4, 0, 0});
+  s.targets = {{0, -40, 0}, {0, 40, 0}};
+  s.active = {1, 0};
+  s.Update();
+  DecentralisedAssignment d;
+  d.Reset(s.n(), s.t());
+  RunRounds(&d, params, s, 3);
+  ASSERT_EQ(Counts(s, d), (std::vector<int>{10, 0}));
+  const std::vector<Vec3f> together = s.agents;
+  for (int a = 0; a < s.n(); ++a) s.agents[a] = {100.0f * a, 0, 0};  // out of range of all
+  s.active = {1, 1};
+  s.Update();
+  EXPECT_EQ(RunRounds(&d, params, s, 50), -1);
+  EXPECT_EQ(Counts(s, d), (std::vector<int>{10, 0}));
+  s.agents = together;
+  s.Update();
+  RunRounds(&d, params, s, 10);
+  EXPECT_EQ(Counts(s, d), (std::vector<int>{5, 5}));
+  EXPECT_EQ(Sum(d.switches()), 5);
+}
+
 TEST(DecentralisedAssignmentTest, SwapsFollowTargetsThatTradePlaces) {
   // Settled at the optimum, then the two targets trade places: every agent is now in the
   // costlier cluster, both at quota, so nobody has room; only swaps restore the optimum.
