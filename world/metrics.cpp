@@ -25,14 +25,18 @@ double SurroundFraction(const World& world) { return SurroundSharesOf(world).sur
 void EpisodeMetrics::Begin(const World& world, int episode) {
   r_ = EpisodeResult{};
   r_.episode = episode;
-  surround_.clear();
-  surround_.reserve(world.scenario().episode_steps());
+  r_.agents = world.num_agents();
+  tail_.clear();
+  tail_.reserve(world.scenario().episode_steps());
+  speed_sum_ = distance_sum_ = 0;
+  matching_steps_ = 0;
   spawn_failures_start_ = world.spawn_failures();
 }
 
 void EpisodeMetrics::Record(const World& world) {
   const SurroundShares s = SurroundSharesOf(world);
-  surround_.push_back(s);
+  tail_.push_back({s, world.num_components(), world.num_clusters()});
+  matching_steps_ += world.num_components() == world.num_clusters();
   ++r_.steps;
   if (r_.first_surround_step < 0 && s.surround >= 0.8) r_.first_surround_step = world.step();
   if (world.step() % 50 == 0) {
@@ -46,8 +50,16 @@ void EpisodeMetrics::Record(const World& world) {
   r_.obstacle_collisions += e.obstacle_collisions;
   r_.agent_collisions += e.agent_collisions;
   r_.exits += e.exits;
-  const RewardTerms& t = world.reward_terms();
   const int n = world.num_agents();
+  double speed = 0, distance = 0;
+  for (int a = 0; a < n; ++a) {
+    speed += Norm(world.agent_velocities()[a]);
+    distance +=
+        Distance(world.agent_positions()[a], world.target_positions()[world.agent_target()[a]]);
+  }
+  speed_sum_ += speed / n;
+  distance_sum_ += distance / n;
+  const RewardTerms& t = world.reward_terms();
   auto mean = [n](const std::vector<float>& v) {
     double sum = 0;
     for (float x : v) sum += x;
@@ -63,20 +75,34 @@ void EpisodeMetrics::Record(const World& world) {
 
 EpisodeResult EpisodeMetrics::Finish(const World& world) const {
   EpisodeResult r = r_;
-  const size_t tail = std::min<size_t>(100, surround_.size());
+  const size_t tail = std::min<size_t>(100, tail_.size());
+  // Nothing recorded: the world as it is now.
   SurroundShares mean = tail > 0 ? SurroundShares{} : SurroundSharesOf(world);
-  for (size_t i = surround_.size() - tail; i < surround_.size(); ++i) {
-    mean.too_close += surround_[i].too_close / tail;
-    mean.surround += surround_[i].surround / tail;
-    mean.too_far += surround_[i].too_far / tail;
+  double components = tail > 0 ? 0 : world.num_components();
+  double clusters = tail > 0 ? 0 : world.num_clusters();
+  for (size_t i = tail_.size() - tail; i < tail_.size(); ++i) {
+    mean.too_close += tail_[i].shares.too_close / tail;
+    mean.surround += tail_[i].shares.surround / tail;
+    mean.too_far += tail_[i].shares.too_far / tail;
+    components += static_cast<double>(tail_[i].components) / tail;
+    clusters += static_cast<double>(tail_[i].clusters) / tail;
   }
   r.surround_fraction = mean.surround;
   r.too_close_fraction = mean.too_close;
   r.too_far_fraction = mean.too_far;
-  if (r.steps > 0)
+  r.components_last100 = components;
+  r.clusters_last100 = clusters;
+  const double n = world.num_agents();
+  r.obstacle_collisions_per_agent = r.obstacle_collisions / n;
+  r.agent_collisions_per_agent = r.agent_collisions / n;
+  if (r.steps > 0) {
     for (double* v :
          {&r.navigation, &r.organisation, &r.safety, &r.swarm, &r.penalty, &r.multi_swarm})
       *v /= r.steps;
+    r.mean_speed = speed_sum_ / r.steps;
+    r.mean_target_distance = distance_sum_ / r.steps;
+    r.components_match_fraction = static_cast<double>(matching_steps_) / r.steps;
+  }
   r.components_end = world.num_components();
   r.component_sizes_end.assign(world.num_components(), 0);
   for (int c : world.component()) ++r.component_sizes_end[c];
@@ -94,13 +120,19 @@ std::string EpisodeResult::ToJson() const {
     for (size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
     o << "]";
   };
-  o << "{\"episode\": " << episode << ", \"steps\": " << steps
+  o << "{\"episode\": " << episode << ", \"steps\": " << steps << ", \"agents\": " << agents
     << ", \"surround_fraction\": " << surround_fraction
     << ", \"too_close_fraction\": " << too_close_fraction
     << ", \"too_far_fraction\": " << too_far_fraction
     << ", \"first_surround_step\": " << first_surround_step
     << ", \"obstacle_collisions\": " << obstacle_collisions
     << ", \"agent_collisions\": " << agent_collisions << ", \"exits\": " << exits
+    << ", \"obstacle_collisions_per_agent\": " << obstacle_collisions_per_agent
+    << ", \"agent_collisions_per_agent\": " << agent_collisions_per_agent
+    << ", \"mean_speed\": " << mean_speed << ", \"mean_target_distance\": " << mean_target_distance
+    << ", \"components_last100\": " << components_last100
+    << ", \"clusters_last100\": " << clusters_last100
+    << ", \"components_match_fraction\": " << components_match_fraction
     << ", \"components_end\": " << components_end << ", \"component_sizes_end\": ";
   list(component_sizes_end);
   o << ", \"agents_per_target_end\": ";

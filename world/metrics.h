@@ -1,5 +1,6 @@
 // Per-episode metrics of a world: how well the swarm surrounds its targets, collisions,
-// exits, the communication graph at the end, and the mean of each reward term.
+// exits, speed, the communication graph against the target clusters, and the mean of each
+// reward term.
 #pragma once
 
 #include <string>
@@ -12,6 +13,7 @@ namespace swarm {
 struct EpisodeResult {
   int episode = 0;
   int steps = 0;
+  int agents = 0;
   // Agents within [D_s, D_c] (Euclidean) of their assigned target, averaged over the last
   // 100 steps.
   double surround_fraction = 0;
@@ -21,6 +23,17 @@ struct EpisodeResult {
   // First step at which at least 80% of the agents surround; -1 if never.
   int first_surround_step = -1;
   int64_t obstacle_collisions = 0, agent_collisions = 0, exits = 0;
+  // The two collision counts divided by the number of agents: per agent-episode.
+  double obstacle_collisions_per_agent = 0, agent_collisions_per_agent = 0;
+  // Mean |v| over agents and steps.
+  double mean_speed = 0;
+  // Mean Euclidean distance of an agent to its assigned target, over agents and steps.
+  double mean_target_distance = 0;
+  // Communication-graph components and target clusters, averaged over the last 100 steps
+  // (one component per cluster is the paper's sub-swarm per cluster), and the fraction of
+  // all steps at which the two numbers are equal.
+  double components_last100 = 0, clusters_last100 = 0;
+  double components_match_fraction = 0;
   // Every 50 steps: the step and the agent counts of the communication-graph components,
   // largest first.
   std::vector<std::vector<int>> component_timeline;
@@ -50,8 +63,16 @@ class EpisodeMetrics {
   EpisodeResult Finish(const World& world) const;
 
  private:
+  // What Finish averages over the last 100 steps.
+  struct Tail {
+    SurroundShares shares;
+    int components = 0, clusters = 0;
+  };
+
   EpisodeResult r_;
-  std::vector<SurroundShares> surround_;
+  std::vector<Tail> tail_;
+  double speed_sum_ = 0, distance_sum_ = 0;  // of the per-step means over agents
+  int64_t matching_steps_ = 0;
   int64_t spawn_failures_start_ = 0;
 };
 

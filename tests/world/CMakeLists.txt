@@ -7,3 +7,4 @@ add_dependencies(scenario_test swarm_sim)  # runs the binary on bad files
 swarm_test(batch_test batch_test.cpp swarm_world)
 swarm_test(world_model_test world_model_test.cpp swarm_world)
 swarm_test(world_state_test world_state_test.cpp swarm_world)
+swarm_test(metrics_test metrics_test.cpp swarm_world)
