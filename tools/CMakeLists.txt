@@ -1,7 +1,11 @@
+# What the tools share: the controllers that fly a world (scripted, a checkpoint's policy)
+# and replays (recording, drawing).
+add_library(swarm_tools STATIC controller.cpp replay.cpp)
+target_link_libraries(swarm_tools PUBLIC swarm_world swarm_learner_lib)
 add_executable(swarm_sim swarm_sim.cpp)
-target_link_libraries(swarm_sim PRIVATE swarm_world swarm_learner_lib)
+target_link_libraries(swarm_sim PRIVATE swarm_tools)
 add_executable(swarm_replay swarm_replay.cpp)
-target_link_libraries(swarm_replay PRIVATE swarm_common)
+target_link_libraries(swarm_replay PRIVATE swarm_tools)
 add_executable(swarm_learner swarm_learner.cpp)
 target_link_libraries(swarm_learner PRIVATE swarm_learner_lib swarm_actor_lib swarm_dds)
 add_executable(swarm_actor swarm_actor.cpp)

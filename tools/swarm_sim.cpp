@@ -8,13 +8,11 @@
 
 #include "common/atomic_file.h"
 #include "common/cli.h"
-#include "common/policy.h"
 #include "idl/replay.pb.h"
-#include "learner/checkpoint.h"
-#include "learner/trainer.h"
+#include "tools/controller.h"
+#include "tools/replay.h"
 #include "world/metrics.h"
 #include "world/scenario.h"
-#include "world/scripted.h"
 #include "world/world.h"
 
 namespace {
@@ -82,56 +80,18 @@ Options Parse(int argc, char** argv) {
   return o;
 }
 
-void RecordGeometry(const swarm::World& world, swarm::ReplayEpisode* ep) {
-  for (const auto& o : world.obstacles()) {
-    swarm::ReplayObstacle* r = ep->add_obstacles();
-    r->set_shape(o.geom.shape);
-    auto* c = r->mutable_center();
-    c->set_x(o.geom.center.x), c->set_y(o.geom.center.y), c->set_z(o.geom.center.z);
-    auto* s = r->mutable_size();
-    s->set_x(2 * o.geom.half.x), s->set_y(2 * o.geom.half.y), s->set_z(2 * o.geom.half.z);
-    r->set_moving(o.moving);
-  }
-}
-
-void RecordFrame(const swarm::World& world, swarm::ReplayEpisode* ep) {
-  swarm::ReplayFrame* f = ep->add_frames();
-  f->set_step(world.step());
-  for (const auto& p : world.agent_positions())
-    f->add_agents(p.x), f->add_agents(p.y), f->add_agents(p.z);
-  for (const auto& p : world.target_positions())
-    f->add_targets(p.x), f->add_targets(p.y), f->add_targets(p.z);
-  for (const auto& o : world.obstacles())
-    if (o.moving)
-      f->add_moving_obstacles(o.geom.center.x), f->add_moving_obstacles(o.geom.center.y),
-          f->add_moving_obstacles(o.geom.center.z);
-  const auto pos = world.agent_positions();
-  const float dc = world.scenario().sensing().comm_radius();
-  for (int a = 0; a < world.num_agents(); ++a)
-    for (int b = a + 1; b < world.num_agents(); ++b)
-      if (swarm::Distance(pos[a], pos[b]) <= dc) f->add_edges(a), f->add_edges(b);
-  for (int c : world.agent_cluster()) f->add_cluster(c);
-}
-
-// What a run plays: the scenario, and the policy of a checkpoint (null: scripted).
+// What a run plays: the scenario, and the policy of a checkpoint (none: scripted).
 struct Inputs {
   swarm::Scenario scenario;
-  swarm::TrainConfig config;
-  std::shared_ptr<swarm::PolicySnapshot> snapshot;
+  std::optional<swarm::CheckpointPolicy> policy;
 };
 
 std::optional<Inputs> Load(const Options& opt) {
   Inputs in;
   try {
     if (!opt.policy.empty()) {
-      const swarm::CheckpointState st = swarm::ReadCheckpoint(opt.policy);
-      in.snapshot = swarm::PolicyFromCheckpoint(st);
-      if (!in.snapshot) {
-        spdlog::error("{}: the checkpoint's weights do not match its config", opt.policy);
-        return std::nullopt;
-      }
-      in.config = st.config();
-      in.scenario = st.scenario();
+      in.policy = swarm::ReadCheckpointPolicy(opt.policy);
+      in.scenario = in.policy->scenario;
     }
     if (!opt.scenario.empty()) in.scenario = swarm::LoadScenario(opt.scenario);
   } catch (const std::runtime_error& e) {  // ConfigError, CheckpointError
@@ -144,79 +104,45 @@ std::optional<Inputs> Load(const Options& opt) {
   return in;
 }
 
-// Plays the episodes; each one's metrics, and its frames into `replay` when not null.
-class Episodes {
- public:
-  Episodes(const Options& opt, const Inputs& in, swarm::GaussianPolicy* policy,
-           swarm::Rng* policy_rng, swarm::World* world)
-      : opt_(opt), in_(in), policy_(policy), rng_(policy_rng), world_(*world) {}
-
-  std::vector<swarm::EpisodeResult> Run(swarm::Replay* replay) {
-    const int n = world_.num_agents();
-    actions_.resize(swarm::kActionSize * n), logp_.resize(n), rewards_.resize(n);
-    obs_.resize(static_cast<size_t>(n) * world_.obs_size());
-    std::vector<swarm::EpisodeResult> results;
-    for (int e = 0; e < opt_.episodes; ++e) {
-      if (e > 0) world_.Reset();
-      if (policy_ && policy_->recurrent()) policy_->ResetState(n);  // memory starts empty
-      swarm::ReplayEpisode* ep = replay ? replay->add_episodes() : nullptr;
-      if (ep != nullptr) {
-        ep->set_episode(e);
-        RecordGeometry(world_, ep);
-        RecordFrame(world_, ep);
-      }
-      results.push_back(Play(e, ep));
-      spdlog::info("{}", results.back().ToJson());
+// Plays the episodes with progress lines; each one's metrics, and its frames into `replay`
+// when not null.
+std::vector<swarm::EpisodeResult> Run(const Options& opt, swarm::Controller* controller,
+                                      swarm::World* world, swarm::Replay* replay) {
+  const auto start = std::chrono::steady_clock::now();
+  auto seconds = [&start] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  const int n = world->num_agents(), steps = world->scenario().episode_steps();
+  const int64_t all_steps = static_cast<int64_t>(opt.episodes) * steps;
+  int64_t total_steps = 0;
+  std::vector<swarm::EpisodeResult> results;
+  for (int e = 0; e < opt.episodes; ++e) {
+    if (e > 0) world->Reset();
+    swarm::ReplayEpisode* ep = replay ? replay->add_episodes() : nullptr;
+    if (ep != nullptr) {
+      ep->set_episode(e);
+      swarm::RecordGeometry(*world, ep);
+      swarm::RecordFrame(*world, ep);
     }
-    const double secs = Seconds();
-    spdlog::info("{} steps in {:.2f}s; geodesic fields: {} updates, {:.1f}% of the time",
-                 total_steps_, secs, world_.geodesic_updates(),
-                 100.0 * world_.geodesic_seconds() / std::max(secs, 1e-9));
-    return results;
-  }
-
- private:
-  double Seconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  }
-
-  swarm::EpisodeResult Play(int e, swarm::ReplayEpisode* ep) {
-    const int n = world_.num_agents();
-    const int64_t all_steps = static_cast<int64_t>(opt_.episodes) * in_.scenario.episode_steps();
-    swarm::EpisodeMetrics metrics;
-    metrics.Begin(world_, e);
-    for (bool done = false; !done;) {
-      if (policy_) {
-        world_.Observe(obs_);
-        policy_->Act(obs_, n, rng_, true, actions_, logp_);
-      } else {
-        swarm::ScriptedActions(world_, actions_);
-      }
-      done = world_.Step(actions_, obs_, rewards_);
-      metrics.Record(world_);
-      if (ep != nullptr) RecordFrame(world_, ep);
-      if (++total_steps_ % 300 == 0 || done) {
-        const double rate = total_steps_ / std::max(Seconds(), 1e-9);
+    results.push_back(swarm::PlayEpisode(world, controller, e, [&](const swarm::World& w) {
+      if (ep != nullptr) swarm::RecordFrame(w, ep);
+      if (++total_steps % 300 == 0 || w.step() >= steps) {
+        const double rate = total_steps / std::max(seconds(), 1e-9);
         spdlog::info(
             "episode {}/{}  step {}/{}  {:.0f} steps/s ({:.0f} agent-steps/s)  surround {:.2f}  "
             "components {}  ETA {:.0f}s",
-            e + 1, opt_.episodes, world_.step(), in_.scenario.episode_steps(), rate, rate * n,
-            swarm::SurroundFraction(world_), world_.num_components(),
-            (all_steps - total_steps_) / std::max(rate, 1e-9));
+            e + 1, opt.episodes, w.step(), steps, rate, rate * n, swarm::SurroundFraction(w),
+            w.num_components(), (all_steps - total_steps) / std::max(rate, 1e-9));
       }
-    }
-    return metrics.Finish(world_);
+    }));
+    spdlog::info("{}", results.back().ToJson());
   }
-
-  const Options& opt_;
-  const Inputs& in_;
-  swarm::GaussianPolicy* policy_;
-  swarm::Rng* rng_;
-  swarm::World& world_;
-  std::vector<float> actions_, logp_, obs_, rewards_;
-  int64_t total_steps_ = 0;
-  const std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-};
+  const double secs = seconds();
+  spdlog::info("{} steps in {:.2f}s; geodesic fields: {} updates, {:.1f}% of the time", total_steps,
+               secs, world->geodesic_updates(),
+               100.0 * world->geodesic_seconds() / std::max(secs, 1e-9));
+  return results;
+}
 
 bool Save(const std::string& path, const std::string& bytes) {
   const std::string error = swarm::WriteFileAtomically(path, bytes);
@@ -231,23 +157,17 @@ int main(int argc, char** argv) {
   const std::optional<Inputs> in = Load(opt);
   if (!in) return 1;
   swarm::World world(in->scenario, in->scenario.seed());
-  std::unique_ptr<swarm::GaussianPolicy> policy;
-  swarm::Rng policy_rng(in->scenario.seed());
-  if (in->snapshot) {
-    policy = std::make_unique<swarm::GaussianPolicy>(world.obs_size(), swarm::kActionSize,
-                                                     in->config.network(), &policy_rng,
-                                                     in->config.algorithm() == swarm::SAC);
-    if (!policy->Load(*in->snapshot)) {
-      spdlog::error("{}: the policy expects other observations than {} gives", opt.policy,
-                    in->scenario.name());
-      return 1;
-    }
+  std::optional<swarm::Controller> controller;
+  try {
+    controller.emplace(in->policy ? &*in->policy : nullptr, world);
+  } catch (const std::runtime_error& e) {  // the policy cannot observe this scenario
+    spdlog::error("{}", e.what());
+    return 1;
   }
   swarm::Replay replay;
   if (!opt.replay.empty()) *replay.mutable_scenario() = in->scenario;
   const std::vector<swarm::EpisodeResult> results =
-      Episodes(opt, *in, policy.get(), &policy_rng, &world)
-          .Run(opt.replay.empty() ? nullptr : &replay);
+      Run(opt, &*controller, &world, opt.replay.empty() ? nullptr : &replay);
   if (!opt.metrics.empty()) {
     std::ostringstream out;
     out << "[\n";

@@ -1,0 +1,1 @@
+swarm_test(controller_test controller_test.cpp swarm_tools)
