@@ -52,6 +52,10 @@ fraction per step of every seed).
                           S alone is "S-S" (default 5)
   --episodes N            episodes per seed (default 1); episode i resets the world i times
   --episode-steps N       steps per episode instead of each scenario's episode_steps
+  --set TEXT              scenario fields in protobuf text format merged into every
+                          scenario, e.g. --set 'physics { linear_drag: 0.5 }' or
+                          --set 'islands { assignment: CENTRAL }' (repeatable; the merged
+                          scenario is checked again)
   --jobs N                worlds flown at once, one thread each (default: the cores)
   --out DIR               where the files go (default eval)
   --no-pictures           no gnuplot pictures
@@ -65,6 +69,7 @@ not written; 2 for bad options or input files.
 struct Options {
   std::string policy, baseline, out = "eval";
   std::vector<std::string> scenarios;  // as given; empty: the default suite
+  std::vector<std::string> set;        // --set texts, in order
   std::vector<uint64_t> seeds;
   int episodes = 1, episode_steps = 0, jobs = 0;
   bool pictures = true;
@@ -142,6 +147,11 @@ Options Parse(int argc, char** argv) {
     } else if (arg == "--jobs") {
       o.jobs = static_cast<int>(std::min<long long>(args.Number(), 4096));
       if (o.jobs < 1) args.Usage("--jobs must be at least 1");
+    } else if (arg == "--set") {
+      o.set.push_back(args.Value());
+      swarm::Scenario probe;
+      if (!google::protobuf::TextFormat::MergeFromString(o.set.back(), &probe))
+        args.Usage("--set: not a scenario in protobuf text format: '" + o.set.back() + "'");
     } else if (arg == "--out") {
       o.out = args.Value();
     } else if (arg == "--no-pictures") {
@@ -173,8 +183,9 @@ struct Entry {
 
 bool InDefaultSuite(const fs::path& p) {
   const std::string stem = p.stem().string();
-  return p.extension() == ".pbtxt" && (stem.rfind("exp", 0) == 0 || stem.rfind("table1_", 0) == 0 ||
-                                       stem.rfind("table2_", 0) == 0);
+  return p.extension() == ".pbtxt" &&
+         (stem.rfind("exp", 0) == 0 || stem.rfind("fig", 0) == 0 || stem.rfind("table1_", 0) == 0 ||
+          stem.rfind("table2_", 0) == 0);
 }
 
 std::vector<std::string> PbtxtIn(const fs::path& dir, bool default_suite) {
@@ -231,6 +242,15 @@ std::vector<Entry> LoadSuite(const Options& opt) {
     } catch (const std::runtime_error& err) {  // ConfigError: file, line, field, reason
       spdlog::error("{}", err.what());
       std::exit(2);
+    }
+    for (const std::string& text : opt.set) {
+      google::protobuf::TextFormat::MergeFromString(text, &e.scenario);
+      try {
+        swarm::ValidateScenario(e.scenario, nullptr);
+      } catch (const std::runtime_error& err) {
+        spdlog::error("{} with --set '{}': {}", f, text, err.what());
+        std::exit(2);
+      }
     }
     if (!e.scenario.has_name()) e.scenario.set_name(e.name);
     if (opt.episode_steps > 0) e.scenario.set_episode_steps(opt.episode_steps);
@@ -386,6 +406,7 @@ const Column kColumns[] = {
     {"mean_speed", "mean speed", 2, [](const swarm::EpisodeResult& r) { return r.mean_speed; }},
     {"mean_target_distance", "target distance", 2,
      [](const swarm::EpisodeResult& r) { return r.mean_target_distance; }},
+    {"mean_z_offset", "z offset", 2, [](const swarm::EpisodeResult& r) { return r.mean_z_offset; }},
 };
 
 // Mean, standard deviation, min and max of one column over a scenario's episodes; for the
@@ -536,6 +557,58 @@ std::string Cell(const Column& c, const Stats& s) {
   return out;
 }
 
+// The scenario events' table: per event, the means over the episodes of how the swarm
+// answered it (EventResponse), "" when no scenario has events.
+std::string EventsMarkdown(const Report& rep) {
+  std::ostringstream o;
+  for (size_t i = 0; i < rep.suite.size(); ++i) {
+    const auto episodes = EpisodesOf(rep.runs, i, rep.flyers[0]);
+    size_t events = 0;
+    for (const swarm::EpisodeResult* r : episodes) events = std::max(events, r->events.size());
+    if (events == 0) continue;
+    if (o.tellp() == 0)
+      o << "\n## Scenario events\n\nPer event (in the order they fired): steps after it until "
+           "the swarm lost its targets (fewer than 80% surrounding) and until it surrounded them "
+           "again, until the components differed from the target clusters and until they were "
+           "equal again (0: never lost; \"never\": not regained before the next event), and "
+           "the surround fraction and target distance from it to the next event.\n\n"
+           "| scenario | event | fired at step | lost after | re-surrounded after | "
+           "ungrouped after | regrouped after | surround | target distance |\n"
+           "|---|---|---|---|---|---|---|---|---|\n";
+    for (size_t k = 0; k < events; ++k) {
+      auto column = [&](auto get, int decimals, bool minus_one_is_never) {
+        Stats s;
+        std::vector<double> v;
+        for (const swarm::EpisodeResult* r : episodes) {
+          if (k >= r->events.size()) continue;
+          const double x = get(r->events[k]);
+          if (minus_one_is_never && x < 0)
+            ++s.missing;
+          else
+            v.push_back(x);
+        }
+        s.count = static_cast<int>(v.size());
+        if (!v.empty()) {
+          s.min = *std::min_element(v.begin(), v.end());
+          s.max = *std::max_element(v.begin(), v.end());
+          for (double x : v) s.mean += x / v.size();
+        }
+        return Cell(Column{"", "", decimals, nullptr}, s);
+      };
+      using E = swarm::EventResponse;
+      o << "| " << rep.suite[i].name << " | " << k + 1 << " | "
+        << column([](const E& e) { return e.step; }, 0, false) << " | "
+        << column([](const E& e) { return e.lost_steps; }, 0, true) << " | "
+        << column([](const E& e) { return e.resurround_steps; }, 0, true) << " | "
+        << column([](const E& e) { return e.ungrouped_steps; }, 0, true) << " | "
+        << column([](const E& e) { return e.regroup_steps; }, 0, true) << " | "
+        << column([](const E& e) { return e.surround; }, 3, false) << " | "
+        << column([](const E& e) { return e.target_distance; }, 2, false) << " |\n";
+    }
+  }
+  return o.str();
+}
+
 std::string EvalMarkdown(const Report& rep) {
   const Options& opt = rep.opt;
   const bool both = rep.flyers.size() > 1;
@@ -588,9 +661,11 @@ std::string EvalMarkdown(const Report& rep) {
        "Collisions per agent and episode (an obstacle collision every step of touching, an "
        "agent collision each time two start touching); exits per episode. Components of the "
        "communication graph and target clusters over the last 100 steps, and the fraction "
-       "of all steps with as many components as clusters. Mean speed |v| and Euclidean "
-       "distance to the assigned target over agents and steps. Every episode's metrics are "
+       "of all steps with as many components as clusters. Mean speed |v|, Euclidean "
+       "distance to the assigned target and height above it (z offset) over agents and steps. "
+       "Every episode's metrics are "
        "in eval.json.\n";
+  o << EventsMarkdown(rep);
   if (!refused.empty()) {
     o << "\n## Refused or failed\n\n";
     for (const std::string& r : refused) o << r << "\n";

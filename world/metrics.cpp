@@ -28,7 +28,8 @@ void EpisodeMetrics::Begin(const World& world, int episode) {
   r_.agents = world.num_agents();
   tail_.clear();
   tail_.reserve(world.scenario().episode_steps());
-  speed_sum_ = distance_sum_ = 0;
+  speed_sum_ = distance_sum_ = z_sum_ = 0;
+  open_event_ = span_steps_ = 0;
   matching_steps_ = 0;
   spawn_failures_start_ = world.spawn_failures();
 }
@@ -51,14 +52,17 @@ void EpisodeMetrics::Record(const World& world) {
   r_.agent_collisions += e.agent_collisions;
   r_.exits += e.exits;
   const int n = world.num_agents();
-  double speed = 0, distance = 0;
+  double speed = 0, distance = 0, z = 0;
   for (int a = 0; a < n; ++a) {
+    const Vec3f target = world.target_positions()[world.agent_target()[a]];
     speed += Norm(world.agent_velocities()[a]);
-    distance +=
-        Distance(world.agent_positions()[a], world.target_positions()[world.agent_target()[a]]);
+    distance += Distance(world.agent_positions()[a], target);
+    z += world.agent_positions()[a].z - target.z;
   }
   speed_sum_ += speed / n;
   distance_sum_ += distance / n;
+  z_sum_ += z / n;
+  RecordEvents(world, s.surround, distance / n);
   const RewardTerms& t = world.reward_terms();
   auto mean = [n](const std::vector<float>& v) {
     double sum = 0;
@@ -71,6 +75,29 @@ void EpisodeMetrics::Record(const World& world) {
   r_.swarm += mean(t.swarm);
   r_.penalty += mean(t.penalty);
   r_.multi_swarm += t.multi_swarm;
+}
+
+void EpisodeMetrics::RecordEvents(const World& world, double surround, double distance) {
+  auto& events = r_.events;
+  if (world.events().scheduled > 0) {
+    open_event_ = static_cast<int>(events.size());
+    span_steps_ = 0;
+    for (int i = 0; i < world.events().scheduled; ++i) events.push_back({world.step()});
+  }
+  if (events.empty()) return;
+  ++span_steps_;
+  const bool regrouped = world.num_components() == world.num_clusters();
+  // The last events to fire are measured until the next ones fire.
+  for (size_t i = open_event_; i < events.size(); ++i) {
+    EventResponse& e = events[i];
+    const int after = world.step() - e.step;
+    if (e.lost_steps < 0 && surround < 0.8) e.lost_steps = after, e.resurround_steps = -1;
+    if (e.resurround_steps < 0 && surround >= 0.8) e.resurround_steps = after;
+    if (e.ungrouped_steps < 0 && !regrouped) e.ungrouped_steps = after, e.regroup_steps = -1;
+    if (e.regroup_steps < 0 && regrouped) e.regroup_steps = after;
+    e.surround += (surround - e.surround) / span_steps_;  // running means over the span
+    e.target_distance += (distance - e.target_distance) / span_steps_;
+  }
 }
 
 EpisodeResult EpisodeMetrics::Finish(const World& world) const {
@@ -101,6 +128,7 @@ EpisodeResult EpisodeMetrics::Finish(const World& world) const {
       *v /= r.steps;
     r.mean_speed = speed_sum_ / r.steps;
     r.mean_target_distance = distance_sum_ / r.steps;
+    r.mean_z_offset = z_sum_ / r.steps;
     r.components_match_fraction = static_cast<double>(matching_steps_) / r.steps;
   }
   r.components_end = world.num_components();
@@ -130,6 +158,7 @@ std::string EpisodeResult::ToJson() const {
     << ", \"obstacle_collisions_per_agent\": " << obstacle_collisions_per_agent
     << ", \"agent_collisions_per_agent\": " << agent_collisions_per_agent
     << ", \"mean_speed\": " << mean_speed << ", \"mean_target_distance\": " << mean_target_distance
+    << ", \"mean_z_offset\": " << mean_z_offset
     << ", \"components_last100\": " << components_last100
     << ", \"clusters_last100\": " << clusters_last100
     << ", \"components_match_fraction\": " << components_match_fraction
@@ -141,6 +170,15 @@ std::string EpisodeResult::ToJson() const {
   for (size_t i = 0; i < component_timeline.size(); ++i) {
     o << (i ? ", " : "");
     list(component_timeline[i]);
+  }
+  o << "], \"events\": [";
+  for (size_t i = 0; i < events.size(); ++i) {
+    const EventResponse& e = events[i];
+    o << (i ? ", " : "") << "{\"step\": " << e.step << ", \"lost_steps\": " << e.lost_steps
+      << ", \"resurround_steps\": " << e.resurround_steps
+      << ", \"ungrouped_steps\": " << e.ungrouped_steps
+      << ", \"regroup_steps\": " << e.regroup_steps << ", \"surround\": " << e.surround
+      << ", \"target_distance\": " << e.target_distance << "}";
   }
   o << "]";
   o << ", \"mean_rewards\": {\"navigation\": " << navigation

@@ -10,6 +10,21 @@
 
 namespace swarm {
 
+// How the swarm answered one scenario event (Scenario.events).
+struct EventResponse {
+  int step = 0;  // when it fired
+  // Until the next event fires (or the episode ends): steps after it until fewer than 80% of the
+  // agents surround (-1: never), and until they surround again after that (0: the swarm never lost
+  // its targets; -1: it did not get them back). The same for the components of the
+  // communication graph against the target clusters: until they differ (a split or a merge
+  // is due), and until they are equal again.
+  int lost_steps = -1, resurround_steps = 0;
+  int ungrouped_steps = -1, regroup_steps = 0;
+  // Means over the same span: surround fraction and Euclidean distance of an agent to its
+  // assigned target.
+  double surround = 0, target_distance = 0;
+};
+
 struct EpisodeResult {
   int episode = 0;
   int steps = 0;
@@ -29,6 +44,11 @@ struct EpisodeResult {
   double mean_speed = 0;
   // Mean Euclidean distance of an agent to its assigned target, over agents and steps.
   double mean_target_distance = 0;
+  // Mean height of an agent above its assigned target (negative: below), over agents and
+  // steps: how gravity shows.
+  double mean_z_offset = 0;
+  // One per scenario event that fired, in order.
+  std::vector<EventResponse> events;
   // Communication-graph components and target clusters, averaged over the last 100 steps
   // (one component per cluster is the paper's sub-swarm per cluster), and the fraction of
   // all steps at which the two numbers are equal.
@@ -63,6 +83,10 @@ class EpisodeMetrics {
   EpisodeResult Finish(const World& world) const;
 
  private:
+  // The responses to the scenario events, given this step's surround fraction and mean
+  // distance to the assigned targets.
+  void RecordEvents(const World& world, double surround, double distance);
+
   // What Finish averages over the last 100 steps.
   struct Tail {
     SurroundShares shares;
@@ -71,7 +95,9 @@ class EpisodeMetrics {
 
   EpisodeResult r_;
   std::vector<Tail> tail_;
-  double speed_sum_ = 0, distance_sum_ = 0;  // of the per-step means over agents
+  double speed_sum_ = 0, distance_sum_ = 0, z_sum_ = 0;  // of the per-step means over agents
+  int open_event_ = 0;  // the first response of the last events to fire (they share a span)
+  int span_steps_ = 0;  // steps since they fired
   int64_t matching_steps_ = 0;
   int64_t spawn_failures_start_ = 0;
 };

@@ -96,3 +96,81 @@ TEST(Experiments, SplitAndMerge) {
 
 }  // namespace
 }  // namespace swarm
+
+namespace swarm {
+namespace {
+
+// The figures' events (scenarios/fig*.pbtxt), measured through EpisodeResult::events.
+std::vector<EpisodeResult> RunSeeds(const std::string& name) {
+  const Scenario s = Load(name);
+  std::vector<EpisodeResult> runs;
+  for (uint64_t seed : kSeeds) runs.push_back(RunEpisode(s, seed));
+  return runs;
+}
+
+// Fig. 6d: the formed swarm follows the target once it starts to move.
+TEST(Figures, FormedSwarmFollowsTheTargetThatStartsToMove) {
+  for (const EpisodeResult& r : RunSeeds("fig06d_target_starts_moving")) {
+    ASSERT_EQ(r.events.size(), 1u);
+    EXPECT_GE(r.events[0].surround, 0.9);
+    EXPECT_LT(r.events[0].target_distance, 9);
+  }
+}
+
+// Fig. 7c-h: the swarm re-surrounds the target relocated behind the box, then tracks it.
+TEST(Figures, SwarmReSurroundsTheRelocatedTargetThenTracksIt) {
+  for (const EpisodeResult& r : RunSeeds("fig07_target_relocated_then_moves")) {
+    ASSERT_EQ(r.events.size(), 2u);
+    EXPECT_GE(r.events[0].resurround_steps, 0);
+    EXPECT_LE(r.events[0].resurround_steps, 400);
+    EXPECT_GE(r.events[1].surround, 0.9);
+  }
+}
+
+// Fig. 11: the target moves through the hole; the drones follow it one at a time.
+TEST(Figures, SwarmFollowsTheTargetThroughTheHole) {
+  for (const EpisodeResult& r : RunSeeds("fig11_target_moves_through_the_hole")) {
+    ASSERT_EQ(r.events.size(), 1u);
+    EXPECT_GE(r.events[0].resurround_steps, 0);
+    EXPECT_LE(r.events[0].resurround_steps, 1200);
+    EXPECT_GE(r.surround_fraction, 0.8);
+  }
+}
+
+// Fig. 12 / section III.D: a second target appears, the swarm splits into two sub-swarms;
+// it is removed, they merge.
+TEST(Figures, SwarmSplitsForAnAddedTargetAndMergesWhenItIsRemoved) {
+  for (const EpisodeResult& r : RunSeeds("fig12_target_added_then_removed")) {
+    ASSERT_EQ(r.events.size(), 2u);
+    EXPECT_EQ(r.events[0].ungrouped_steps, 0);  // two clusters, one component
+    EXPECT_GE(r.events[0].regroup_steps, 0);    // two components
+    EXPECT_LE(r.events[0].regroup_steps, 300);
+    EXPECT_GE(r.events[1].regroup_steps, 0);  // one again
+    EXPECT_LE(r.events[1].regroup_steps, 300);
+    EXPECT_EQ(r.components_end, 1);
+  }
+}
+
+// Fig. 13: two targets among obstacles part (split) and come back (merge).
+TEST(Figures, SwarmSplitsAndMergesAmongObstacles) {
+  for (const EpisodeResult& r : RunSeeds("fig13_targets_among_obstacles")) {
+    ASSERT_EQ(r.events.size(), 5u);
+    EXPECT_GE(r.events[0].regroup_steps, 0);
+    EXPECT_LE(r.events[0].regroup_steps, 400);
+    EXPECT_GE(r.events[2].regroup_steps, 0);
+    EXPECT_LE(r.events[2].regroup_steps, 500);
+    EXPECT_EQ(r.components_end, 1);
+  }
+}
+
+// Fig. 15: the target outruns the drones (10 units/s against 6), yet the swarm follows it:
+// its mean distance to the target stays within 2 D_c.
+TEST(Figures, SwarmFollowsTheFastTarget) {
+  for (const EpisodeResult& r : RunSeeds("fig15_fast_target")) {
+    EXPECT_LT(r.mean_target_distance, 18);
+    EXPECT_LT(r.surround_fraction, 0.8);  // and does not keep up with it
+  }
+}
+
+}  // namespace
+}  // namespace swarm

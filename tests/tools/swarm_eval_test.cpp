@@ -202,6 +202,24 @@ TEST_F(SwarmEvalTest, MismatchedCheckpointIsRefusedWithThePartNamed) {
   EXPECT_PRED2(Contains, refused.at("reason").string_value(), "tof block width 6");
 }
 
+// --set merges into every scenario: 7-step episodes here, and a scenario event's table.
+TEST_F(SwarmEvalTest, SetChangesEveryScenario) {
+  std::string out;
+  const fs::path o = dir_ / "out";
+  ASSERT_EQ(Eval("--scenarios " + (dir_ / "suite").string() + " --seeds 1 --no-pictures --out " +
+                     o.string() + " --set 'episode_steps: 7' --set 'events { step: 3 }'",
+                 &out),
+            0)
+      << out;
+  const std::string json = Read(o / "eval.json");
+  EXPECT_PRED2(Contains, json, "\"steps\": 7,");
+  EXPECT_FALSE(Contains(json, "\"steps\": 40,"));
+  const std::string md = Read(o / "eval.md");
+  EXPECT_PRED2(Contains, md, "## Scenario events");
+  EXPECT_PRED2(Contains, md, "| small_a | 1 | 3 |");
+  EXPECT_PRED2(Contains, md, "| small_b | 1 | 3 |");
+}
+
 TEST_F(SwarmEvalTest, BadInputIsRefusedWithStatus2) {
   const std::string suite = " --scenarios " + (dir_ / "suite").string();
   struct Bad {
@@ -218,6 +236,8 @@ TEST_F(SwarmEvalTest, BadInputIsRefusedWithStatus2) {
       {suite + " --policy " + (dir_ / "none.pb").string(), "none.pb"},
       {suite + " --jobs 0", "--jobs must be at least 1"},
       {suite + " --frobnicate", "unknown option --frobnicate"},
+      {suite + " --set 'physics { lin: 1 }'", "--set: not a scenario in protobuf text format"},
+      {suite + " --set 'physics { linear_drag: 80 }'", "physics.linear_drag: must be below"},
   };
   for (const Bad& b : bad) {
     std::string out;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "world/scenario.h"
@@ -130,6 +131,50 @@ TEST(EpisodeMetricsTest, CollisionsPerAgentAreCountsOverAgents) {
   EXPECT_GE(r.agent_collisions, 2);
   EXPECT_DOUBLE_EQ(r.agent_collisions_per_agent, r.agent_collisions / 4.0);
   EXPECT_DOUBLE_EQ(r.obstacle_collisions_per_agent, r.obstacle_collisions / 4.0);
+}
+
+}  // namespace
+}  // namespace swarm
+
+namespace swarm {
+namespace {
+
+// Each scenario event is measured until the next fires: the relocation at step 3 takes the
+// target away from the held drones (lost at once, never regained in its span), the one at
+// step 6 brings it back (never lost). The mean z offset of drones level with the target is 0.
+TEST(EpisodeMetricsTest, EventResponsesAreMeasuredOverTheirSpans) {
+  Scenario s = Hand(4, 40, {{20, 20, 20}});
+  Event* away = s.add_events();
+  away->set_step(3);
+  Set(away->mutable_position(), {20, 20, 38});
+  Event* back = s.add_events();
+  back->set_step(6);
+  Set(back->mutable_position(), {20, 20, 20});
+  ValidateScenario(s, nullptr);
+  World w(s, 1);
+  Place(&w, {{24, 20, 20}, {16, 20, 20}, {20, 24, 20}, {20, 16, 20}});
+  EpisodeMetrics m;
+  m.Begin(w, 0);
+  Fly(&w, &m, 10);
+  const EpisodeResult r = m.Finish(w);
+  ASSERT_EQ(r.events.size(), 2u);
+  EXPECT_EQ(r.events[0].step, 3);
+  EXPECT_EQ(r.events[0].lost_steps, 0);
+  EXPECT_EQ(r.events[0].resurround_steps, -1);
+  EXPECT_DOUBLE_EQ(r.events[0].surround, 0);
+  EXPECT_NEAR(r.events[0].target_distance, std::sqrt(16.0f + 18 * 18), 1e-4);
+  EXPECT_EQ(r.events[1].step, 6);
+  EXPECT_EQ(r.events[1].lost_steps, -1);
+  EXPECT_EQ(r.events[1].resurround_steps, 0);
+  EXPECT_DOUBLE_EQ(r.events[1].surround, 1);
+  EXPECT_NEAR(r.events[1].target_distance, 4, 1e-4);
+  // One component for one cluster throughout: no regrouping was due.
+  EXPECT_EQ(r.events[0].ungrouped_steps, -1);
+  EXPECT_EQ(r.events[0].regroup_steps, 0);
+  // Steps 1-2 and 6-10 level with the target, 3-5 18 below it.
+  EXPECT_NEAR(r.mean_z_offset, -18.0 * 3 / 10, 1e-4);
+  EXPECT_NE(r.ToJson().find("\"events\": [{\"step\": 3, \"lost_steps\": 0"), std::string::npos)
+      << r.ToJson();
 }
 
 }  // namespace
