@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "bench/machine.h"
+#include "world/flight_controller.h"
 #include "world/scenario.h"
 #include "world/scripted.h"
 #include "world/tof.h"
@@ -161,9 +162,8 @@ class RawScene {
     const swarm::Agents& ag = s.agents();
     n_ = static_cast<int>(start.size());
     mass_ = ag.mass();
-    vmax_ = ag.max_speed();
-    amax_ = ag.max_acceleration();
-    inv_tau_ = 1.0f / ag.velocity_time_constant();
+    controller_ = swarm::FlightController(ag, s.physics().time_step());
+    drag_ = s.physics().linear_drag();
     g_ = s.physics().gravity();
     dt_ = s.physics().time_step();
     range_ = s.sensing().sensor_range();
@@ -177,7 +177,6 @@ class RawScene {
       states_.push_back(std::make_unique<btDefaultMotionState>(tr));
       btRigidBody::btRigidBodyConstructionInfo info(mass_, states_.back().get(), &sphere_, inertia);
       auto body = std::make_unique<btRigidBody>(info);
-      body->setDamping(s.physics().linear_drag(), s.physics().angular_drag());
       body->setAngularFactor(0);
       body->setActivationState(DISABLE_DEACTIVATION);
       world_.addRigidBody(body.get(), kAgentGroup, kAgentGroup | kObstacleGroup);
@@ -206,6 +205,7 @@ class RawScene {
       obstacles_.push_back(std::move(body));
     }
     vel_.assign(n_, btVector3(0, 0, 0));
+    integral_.assign(n_, Vec3f{});
     tof_.assign(static_cast<size_t>(n_) * dirs_.size(), 0);
   }
 
@@ -216,17 +216,16 @@ class RawScene {
   RawScene(const RawScene&) = delete;
   RawScene& operator=(const RawScene&) = delete;
 
-  // One step with the same action -> force law as World::Step (saturated velocity
-  // controller, gravity compensation), then the ToF rays.
+  // One step with the same action -> force law as World::Step (world/flight_controller.h),
+  // then the ToF rays.
   void Step(const float* actions) {
     const auto t0 = Clock::now();
     for (int a = 0; a < n_; ++a) {
-      const btVector3 u(actions[3 * a], actions[3 * a + 1], actions[3 * a + 2]);
-      btVector3 acc = (u * vmax_ - vel_[a]) * inv_tau_;
-      const btScalar an = acc.length();
-      if (an > amax_) acc *= amax_ / an;
-      acc.setZ(acc.z() + g_);
-      agents_[a]->applyCentralForce(acc * mass_);
+      const Vec3f v{vel_[a].x(), vel_[a].y(), vel_[a].z()};
+      const Vec3f acc = controller_.Thrust({actions[3 * a], actions[3 * a + 1], actions[3 * a + 2]},
+                                           v, &integral_[a]) +
+                        swarm::DragAcceleration(drag_, v, {});
+      agents_[a]->applyCentralForce(btVector3(acc.x, acc.y, acc.z) * mass_);
     }
     world_.stepSimulation(dt_, 1, dt_);
     const auto t1 = Clock::now();
@@ -282,10 +281,12 @@ class RawScene {
   std::vector<std::unique_ptr<btDefaultMotionState>> states_;
   std::vector<std::unique_ptr<btRigidBody>> agents_, obstacles_;
   std::vector<btVector3> vel_;
+  std::vector<Vec3f> integral_;  // the flight controller's, per agent
   std::vector<float> tof_;
   double physics_s_ = 0, rays_s_ = 0;
   int n_ = 0;
-  float mass_ = 1, vmax_ = 1, amax_ = 1, inv_tau_ = 1, g_ = 0, dt_ = 0.02f, range_ = 7;
+  swarm::FlightController controller_;
+  float mass_ = 1, drag_ = 0, g_ = 0, dt_ = 0.02f, range_ = 7;
 };
 
 int64_t Hits(std::span<const float> tof) {

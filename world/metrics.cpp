@@ -32,6 +32,7 @@ void EpisodeMetrics::Begin(const World& world, int episode) {
   open_event_ = span_steps_ = 0;
   matching_steps_ = 0;
   spawn_failures_start_ = world.spawn_failures();
+  islands_start_ = world.islands().counters();
 }
 
 void EpisodeMetrics::Record(const World& world) {
@@ -138,6 +139,14 @@ EpisodeResult EpisodeMetrics::Finish(const World& world) const {
   r.agents_per_target_end.assign(world.num_targets(), 0);
   for (int t : world.agent_target()) ++r.agents_per_target_end[t];
   r.spawn_failures = world.spawn_failures() - spawn_failures_start_;
+  const auto& c = world.islands().counters();
+  const double messages = c.messages - islands_start_.messages;
+  if (c.agent_ticks > islands_start_.agent_ticks)
+    r.island_messages_per_agent_step = messages / (c.agent_ticks - islands_start_.agent_ticks);
+  if (messages > 0) {
+    r.island_entries_per_message = (c.entries_sent - islands_start_.entries_sent) / messages;
+    r.island_bytes_per_message = (c.bytes_sent - islands_start_.bytes_sent) / messages;
+  }
   return r;
 }
 
@@ -159,6 +168,9 @@ std::string EpisodeResult::ToJson() const {
     << ", \"agent_collisions_per_agent\": " << agent_collisions_per_agent
     << ", \"mean_speed\": " << mean_speed << ", \"mean_target_distance\": " << mean_target_distance
     << ", \"mean_z_offset\": " << mean_z_offset
+    << ", \"island_messages_per_agent_step\": " << island_messages_per_agent_step
+    << ", \"island_entries_per_message\": " << island_entries_per_message
+    << ", \"island_bytes_per_message\": " << island_bytes_per_message
     << ", \"components_last100\": " << components_last100
     << ", \"clusters_last100\": " << clusters_last100
     << ", \"components_match_fraction\": " << components_match_fraction

@@ -47,6 +47,10 @@ struct EpisodeResult {
   // Mean height of an agent above its assigned target (negative: below), over agents and
   // steps: how gravity shows.
   double mean_z_offset = 0;
+  // The decentralised island assignment's traffic over the episode (0 with the central one):
+  // broadcasts per agent-step, table entries per broadcast and bytes per broadcast.
+  double island_messages_per_agent_step = 0, island_entries_per_message = 0;
+  double island_bytes_per_message = 0;
   // One per scenario event that fired, in order.
   std::vector<EventResponse> events;
   // Communication-graph components and target clusters, averaged over the last 100 steps
@@ -100,6 +104,7 @@ class EpisodeMetrics {
   int span_steps_ = 0;  // steps since they fired
   int64_t matching_steps_ = 0;
   int64_t spawn_failures_start_ = 0;
+  DecentralisedAssignment::Counters islands_start_;
 };
 
 }  // namespace swarm

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "world/flight_controller.h"
 #include "world/scenario.h"
 #include "world/sensing.h"
 
@@ -391,8 +392,9 @@ float World::DistanceToTarget(const Vec3f& p, int target, Vec3f* direction) {
     const auto start = std::chrono::steady_clock::now();
     float d = -1;
     if (!state_.grid.LineOfSight(p, goal)) {
-      // A field whose source is off by less than a voxel, or 10% of the way, still guides.
-      const float tolerance = std::max(state_.grid.voxel(), 0.1f * Distance(p, goal));
+      // A field whose source is off by less than a voxel, or 20% of the way, still guides
+      // (10% cost exp6c a third more field work; docs/benchmarks.md).
+      const float tolerance = std::max(state_.grid.voxel(), 0.2f * Distance(p, goal));
       GeodesicField& f = Field(target, true, tolerance);
       d = f.DistanceAt(p);
       if (d >= 0) *direction = f.DirectionAt(p);
@@ -627,29 +629,16 @@ void World::Respawn(int agent) {
 }
 
 void World::ApplyForces(std::span<const float> actions) {
-  const Agents& ag = model_.scenario.agents();
-  const Physics& ph = model_.scenario.physics();
-  const float vmax = ag.max_speed(), amax = ag.max_acceleration(), mass = ag.mass();
-  const float inv_tau = 1.0f / ag.velocity_time_constant();
-  const float ki = ag.integral_time() > 0 ? model_.dt / ag.integral_time() : 0.0f;
+  const FlightController controller(model_.scenario.agents(), model_.dt);
+  const float drag = model_.scenario.physics().linear_drag();
+  const float mass = model_.scenario.agents().mass();
   const Vec3f air = AirVelocity();
   for (int a = 0; a < model_.num_agents; ++a) {
-    // Eq. 4 through a saturated PI velocity controller that knows neither gravity nor drag.
-    Vec3f u{actions[3 * a], actions[3 * a + 1], actions[3 * a + 2]};
-    for (int k = 0; k < 3; ++k) u[k] = std::isfinite(u[k]) ? std::clamp(u[k], -1.0f, 1.0f) : 0.0f;
+    const Vec3f u{actions[3 * a], actions[3 * a + 1], actions[3 * a + 2]};
     const Vec3f v = state_.agent_vel[a];
-    const Vec3f e = u * vmax - v;
-    Vec3f& integral = state_.velocity_integral[a];
-    const Vec3f next = integral + e * ki;
-    Vec3f acc = (e + next) * inv_tau;
-    const float an = Norm(acc);
-    if (an > amax)
-      acc = acc * (amax / an);  // saturated: the integral holds (anti-windup)
-    else
-      integral = next;
-    // Unity's drag on the velocity through the air; Bullet adds gravity itself.
-    const Vec3f drag = (v - air) * (-ph.linear_drag());
-    bullet_->agents[a]->applyCentralForce(Bt((acc + drag) * mass));
+    const Vec3f acc = controller.Thrust(u, v, &state_.velocity_integral[a]) +
+                      DragAcceleration(drag, v, air);  // Bullet adds gravity itself
+    bullet_->agents[a]->applyCentralForce(Bt(acc * mass));
   }
 }
 

@@ -130,7 +130,9 @@ TEST(Events, AddAndRemoveATarget) {
     EXPECT_TRUE(w.target_active()[1]);
     EXPECT_EQ(w.num_clusters(), 2);
     const int split = StepUntil(&w, 389, [&](const World&) { return on(1) == 5; });
-    if (mode == Islands::CENTRAL) EXPECT_EQ(split, 1);
+    if (mode == Islands::CENTRAL) {
+      EXPECT_EQ(split, 1);
+    }
     EXPECT_EQ(on(0), 5);
     EXPECT_EQ(on(1), 5);
     StepUntil(&w, 390 - split, [](const World&) { return false; });  // step 400: removed
