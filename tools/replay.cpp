@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
@@ -39,6 +40,11 @@ void RecordFrame(const World& world, ReplayEpisode* episode, bool edges) {
     for (int b = a + 1; b < world.num_agents(); ++b)
       if (Distance(pos[a], pos[b]) <= dc) f->add_edges(a), f->add_edges(b);
   for (int c : world.agent_cluster()) f->add_cluster(c);
+  for (int j = 0; j < world.num_targets(); ++j)
+    if (!world.target_active()[j]) f->add_inactive_targets(j);
+  const auto obstacles = world.obstacles();
+  for (size_t i = 0; i < obstacles.size(); ++i)
+    if (!obstacles[i].active) f->add_inactive_obstacles(static_cast<int>(i));
 }
 
 PlotFolder::PlotFolder(const std::string& prefix) {
@@ -67,6 +73,13 @@ void WritePaths(const Replay& replay, const ReplayEpisode& ep, const std::filesy
   auto path = [&](std::ofstream& out, int i, bool agent) {
     const float* prev = nullptr;
     for (const ReplayFrame& f : ep.frames()) {
+      // An untracked target is not drawn: its path breaks while it is out.
+      if (!agent && std::find(f.inactive_targets().begin(), f.inactive_targets().end(), i) !=
+                        f.inactive_targets().end()) {
+        if (prev != nullptr) out << "\n";
+        prev = nullptr;
+        continue;
+      }
       const float* p = (agent ? f.agents().data() : f.targets().data()) + 3 * i;
       if (prev != nullptr) {
         const float dx = p[0] - prev[0], dy = p[1] - prev[1], dz = p[2] - prev[2];
@@ -87,11 +100,19 @@ void PlotPaths(std::ostream& gp, const Replay& replay, const ReplayEpisode& ep, 
                const std::filesystem::path& dir, const std::string& title) {
   const bool top = view == View::kTop;
   gp << "unset object\nset key off\nset size ratio -1\nunset colorbox\nset palette rgb 33,13,10\n";
+  // Obstacles that events add or remove are drawn lighter, in blue.
+  std::vector<char> sometimes_out(ep.obstacles_size(), 0);
+  for (const ReplayFrame& f : ep.frames())
+    for (int i : f.inactive_obstacles())
+      if (i >= 0 && i < ep.obstacles_size()) sometimes_out[i] = 1;
   int id = 1;
-  for (const auto& o : ep.obstacles()) {
+  for (int i = 0; i < ep.obstacles_size(); ++i) {
+    const ReplayObstacle& o = ep.obstacles(i);
     const float cu = o.center().x(), cv = top ? o.center().y() : o.center().z();
     const float su = o.size().x(), sv = top ? o.size().y() : o.size().z();
-    const char* style = o.moving() ? "fc rgb '#e0a0a0'" : "fc rgb '#b0b0b0'";
+    const char* style = sometimes_out[i] ? "fc rgb '#a0b8e0'"
+                        : o.moving()     ? "fc rgb '#e0a0a0'"
+                                         : "fc rgb '#b0b0b0'";
     if (o.shape() == SPHERE || (o.shape() == CYLINDER && top))
       gp << "set object " << id++ << " circle at " << cu << "," << cv << " size " << su / 2
          << " fs solid 0.6 noborder " << style << " behind\n";
