@@ -13,6 +13,9 @@ out="${2:-$root/docs/results}"
 eval_bin="$build/tools/swarm_eval"
 [ -x "$eval_bin" ] || { echo "exp6b_sweep: $eval_bin not built (./swarm build)" >&2; exit 1; }
 scenario="$root/scenarios/exp6b_environment.pbtxt"
+# Seconds per step: the scenario's physics.time_step, else the default 0.02.
+dt=$(sed -n 's/.*time_step: *\([0-9.]*\).*/\1/p' "$scenario" | head -n 1)
+dt="${dt:-0.02}"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 mkdir -p "$out"
@@ -34,8 +37,8 @@ run() {  # run NAME GRAVITY DRAG
   first="$(mean first_surround_step "$j")" first_std="$(std first_surround_step "$j")"
   printf '%s\t%s\t%s\t%.3f\t%.3f\t%.1f\t%.2f\t%.2f\t%.3f\t%.3f\n' "$1" "$2" "$3" \
     "$(mean mean_speed "$j")" "$(std mean_speed "$j")" "$first" \
-    "$(awk -v s="$first" 'BEGIN { print s * 0.02 }')" \
-    "$(awk -v s="$first_std" 'BEGIN { print s * 0.02 }')" \
+    "$(awk -v s="$first" -v dt="$dt" 'BEGIN { print s * dt }')" \
+    "$(awk -v s="$first_std" -v dt="$dt" 'BEGIN { print s * dt }')" \
     "$(mean surround_fraction "$j")" "$(mean mean_z_offset "$j")" >> "$tsv"
 }
 

@@ -55,7 +55,8 @@ fraction per step of every seed).
   --set TEXT              scenario fields in protobuf text format merged into every
                           scenario, e.g. --set 'physics { linear_drag: 0.5 }' or
                           --set 'islands { assignment: CENTRAL }' (repeatable; the merged
-                          scenario is checked again)
+                          scenario is checked again; repeated fields such as events are
+                          appended to the scenario's own)
   --jobs N                worlds flown at once, one thread each (default: the cores)
   --out DIR               where the files go (default eval)
   --no-pictures           no gnuplot pictures
@@ -149,9 +150,13 @@ Options Parse(int argc, char** argv) {
       if (o.jobs < 1) args.Usage("--jobs must be at least 1");
     } else if (arg == "--set") {
       o.set.push_back(args.Value());
-      swarm::Scenario probe;
-      if (!google::protobuf::TextFormat::MergeFromString(o.set.back(), &probe))
-        args.Usage("--set: not a scenario in protobuf text format: '" + o.set.back() + "'");
+      try {
+        swarm::Scenario probe;
+        swarm::TextProtoFile::Parse("--set", o.set.back(), &probe);
+      } catch (const swarm::ConfigError& e) {
+        args.Usage("--set: not a scenario in protobuf text format: '" + o.set.back() +
+                   "': " + e.what());
+      }
     } else if (arg == "--out") {
       o.out = args.Value();
     } else if (arg == "--no-pictures") {
@@ -244,7 +249,9 @@ std::vector<Entry> LoadSuite(const Options& opt) {
       std::exit(2);
     }
     for (const std::string& text : opt.set) {
-      google::protobuf::TextFormat::MergeFromString(text, &e.scenario);
+      swarm::Scenario fields;
+      swarm::TextProtoFile::Parse("--set", text, &fields);  // parsed in Parse() already
+      e.scenario.MergeFrom(fields);
       try {
         swarm::ValidateScenario(e.scenario, nullptr);
       } catch (const std::runtime_error& err) {
@@ -568,21 +575,24 @@ std::string EventsMarkdown(const Report& rep) {
     if (events == 0) continue;
     if (o.tellp() == 0)
       o << "\n## Scenario events\n\nPer event (in the order they fired): steps after it until "
-           "the swarm lost its targets (fewer than 80% surrounding) and until it surrounded them "
-           "again, until the components differed from the target clusters and until they were "
-           "equal again (0: never lost; \"never\": not regained before the next event), and "
-           "the surround fraction and target distance from it to the next event.\n\n"
+           "the swarm lost its targets (fewer than 80% surrounding; \"kept\": episodes where "
+           "it did not) and until it surrounded them again (over the episodes that lost them; "
+           "\"never\": not regained before the next event), the same for the components "
+           "against the target clusters, and the surround fraction and target distance from it "
+           "to the next event. Means over the episodes, min-max in brackets.\n\n"
            "| scenario | event | fired at step | lost after | re-surrounded after | "
            "ungrouped after | regrouped after | surround | target distance |\n"
            "|---|---|---|---|---|---|---|---|---|\n";
     for (size_t k = 0; k < events; ++k) {
-      auto column = [&](auto get, int decimals, bool minus_one_is_never) {
+      // Over the episodes where `applies` holds; -1 counts as `never` (e.g. "kept": the
+      // swarm never lost its targets), other values go into the mean.
+      auto column = [&](auto get, int decimals, const char* never, auto applies) {
         Stats s;
         std::vector<double> v;
         for (const swarm::EpisodeResult* r : episodes) {
-          if (k >= r->events.size()) continue;
+          if (k >= r->events.size() || !applies(r->events[k])) continue;
           const double x = get(r->events[k]);
-          if (minus_one_is_never && x < 0)
+          if (never != nullptr && x < 0)
             ++s.missing;
           else
             v.push_back(x);
@@ -593,17 +603,23 @@ std::string EventsMarkdown(const Report& rep) {
           s.max = *std::max_element(v.begin(), v.end());
           for (double x : v) s.mean += x / v.size();
         }
-        return Cell(Column{"", "", decimals, nullptr}, s);
+        std::string cell = Cell(Column{"", "", decimals, nullptr}, s);
+        if (never != nullptr && cell.size() >= 5 && cell.compare(cell.size() - 5, 5, "never") == 0)
+          cell.replace(cell.size() - 5, 5, never);
+        return cell;
       };
       using E = swarm::EventResponse;
+      const auto all = [](const E&) { return true; };
+      const auto lost = [](const E& e) { return e.lost_steps >= 0; };
+      const auto ungrouped = [](const E& e) { return e.ungrouped_steps >= 0; };
       o << "| " << rep.suite[i].name << " | " << k + 1 << " | "
-        << column([](const E& e) { return e.step; }, 0, false) << " | "
-        << column([](const E& e) { return e.lost_steps; }, 0, true) << " | "
-        << column([](const E& e) { return e.resurround_steps; }, 0, true) << " | "
-        << column([](const E& e) { return e.ungrouped_steps; }, 0, true) << " | "
-        << column([](const E& e) { return e.regroup_steps; }, 0, true) << " | "
-        << column([](const E& e) { return e.surround; }, 3, false) << " | "
-        << column([](const E& e) { return e.target_distance; }, 2, false) << " |\n";
+        << column([](const E& e) { return e.step; }, 0, nullptr, all) << " | "
+        << column([](const E& e) { return e.lost_steps; }, 0, "kept", all) << " | "
+        << column([](const E& e) { return e.resurround_steps; }, 0, "never", lost) << " | "
+        << column([](const E& e) { return e.ungrouped_steps; }, 0, "kept", all) << " | "
+        << column([](const E& e) { return e.regroup_steps; }, 0, "never", ungrouped) << " | "
+        << column([](const E& e) { return e.surround; }, 3, nullptr, all) << " | "
+        << column([](const E& e) { return e.target_distance; }, 2, nullptr, all) << " |\n";
     }
   }
   return o.str();

@@ -26,6 +26,11 @@ struct FlightController {
 
   // The thrust per unit mass for action `u` (clamped to [-1, 1], NaN read as 0) at velocity
   // `v`, updating the loop's `integral` (held while the thrust is saturated: anti-windup).
+  // Saturation shortens the whole vector, the weight's support included: a drone that
+  // hovers under gravity and is told to dash sideways tips its thrust and sinks until the
+  // command eases (gravity shows; the policy has to cope). Giving the vertical axis or the
+  // integral priority instead kept the height but bent zero-gravity manoeuvres: the figure
+  // tests through exp4's hole and after the fast target failed with either.
   Vec3f Thrust(Vec3f u, Vec3f v, Vec3f* integral) const {
     for (int k = 0; k < 3; ++k) u[k] = std::isfinite(u[k]) ? std::clamp(u[k], -1.0f, 1.0f) : 0.0f;
     const Vec3f e = u * max_speed - v;

@@ -6,22 +6,6 @@
 
 namespace swarm {
 
-SurroundShares SurroundSharesOf(const World& world) {
-  const float ds = world.scenario().sensing().safe_distance();
-  const float dc = world.scenario().sensing().comm_radius();
-  int close = 0, far = 0;
-  for (int a = 0; a < world.num_agents(); ++a) {
-    const float d =
-        Distance(world.agent_positions()[a], world.target_positions()[world.agent_target()[a]]);
-    close += d < ds;
-    far += d > dc;
-  }
-  const double n = world.num_agents();
-  return {close / n, (n - close - far) / n, far / n};
-}
-
-double SurroundFraction(const World& world) { return SurroundSharesOf(world).surround; }
-
 void EpisodeMetrics::Begin(const World& world, int episode) {
   r_ = EpisodeResult{};
   r_.episode = episode;
@@ -40,7 +24,8 @@ void EpisodeMetrics::Record(const World& world) {
   tail_.push_back({s, world.num_components(), world.num_clusters()});
   matching_steps_ += world.num_components() == world.num_clusters();
   ++r_.steps;
-  if (r_.first_surround_step < 0 && s.surround >= 0.8) r_.first_surround_step = world.step();
+  if (r_.first_surround_step < 0 && s.surround >= kSurroundQuorum)
+    r_.first_surround_step = world.step();
   if (world.step() % 50 == 0) {
     std::vector<int> row(1 + world.num_components(), 0);
     row[0] = world.step();
@@ -92,8 +77,9 @@ void EpisodeMetrics::RecordEvents(const World& world, double surround, double di
   for (size_t i = open_event_; i < events.size(); ++i) {
     EventResponse& e = events[i];
     const int after = world.step() - e.step;
-    if (e.lost_steps < 0 && surround < 0.8) e.lost_steps = after, e.resurround_steps = -1;
-    if (e.resurround_steps < 0 && surround >= 0.8) e.resurround_steps = after;
+    if (e.lost_steps < 0 && surround < kSurroundQuorum)
+      e.lost_steps = after, e.resurround_steps = -1;
+    if (e.resurround_steps < 0 && surround >= kSurroundQuorum) e.resurround_steps = after;
     if (e.ungrouped_steps < 0 && !regrouped) e.ungrouped_steps = after, e.regroup_steps = -1;
     if (e.regroup_steps < 0 && regrouped) e.regroup_steps = after;
     e.surround += (surround - e.surround) / span_steps_;  // running means over the span

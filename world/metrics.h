@@ -70,15 +70,6 @@ struct EpisodeResult {
   std::string ToJson() const;
 };
 
-// Fractions of agents closer than D_s to their assigned target now, within [D_s, D_c]
-// (surrounding it), and farther than D_c.
-struct SurroundShares {
-  double too_close = 0, surround = 0, too_far = 0;
-};
-SurroundShares SurroundSharesOf(const World& world);
-// SurroundSharesOf(world).surround.
-double SurroundFraction(const World& world);
-
 class EpisodeMetrics {
  public:
   void Begin(const World& world, int episode);

@@ -52,8 +52,10 @@ void CheckPhysics(const Checker& c, const Physics& p) {
                                       Checker::Str(p.linear_drag()));
   c.NonNegative("physics.angular_drag", p.angular_drag());
   const Wind& w = p.wind();
-  c.NonNegative("physics.wind.gust_std", w.gust_std());
-  c.Positive("physics.wind.gust_time", w.gust_time());
+  for (const char* k : {"x", "y", "z"})
+    c.InRange(std::string("physics.wind.mean.") + k, ToVec(w.mean())[k[0] - 'x'], -1e4, 1e4);
+  c.InRange("physics.wind.gust_std", w.gust_std(), 0, 1e4);
+  c.InRange("physics.wind.gust_time", w.gust_time(), 1e-6, 1e6);
   const bool windy = Norm(ToVec(w.mean())) > 0 || w.gust_std() > 0;
   if (windy && p.linear_drag() <= 0)
     c.Fail("physics.wind", "acts through the drag: set physics.linear_drag above 0");
@@ -102,22 +104,27 @@ void CheckRandomObstacles(const Checker& c, const RandomObstacles& r, float aren
   c.CheckMotion("random_obstacles.motion", r.motion(), arena);
 }
 
+// A target's position `path`: inside the arena and outside every static explicit obstacle
+// that is in the world (`in_world`: one flag per obstacle; empty: every one).
+void CheckTargetPosition(const Checker& c, const Scenario& s, const std::string& path,
+                         const Vec3& position, const std::vector<char>& in_world) {
+  c.Inside(path, position, s.arena_size());
+  for (int j = 0; j < s.obstacles_size(); ++j) {
+    const Obstacle& o = s.obstacles(j);
+    if (o.motion().pattern() != Motion::STATIC || (!in_world.empty() && !in_world[j])) continue;
+    const ShapeGeom g = MakeShape(o.shape(), ToVec(o.center()), ToVec(o.size()));
+    if (DistanceToShape(g, ToVec(position)) <= 0)
+      c.Fail(path, "lies inside obstacles[" + std::to_string(j) + "]");
+  }
+}
+
 // targets.placed[i]: its motion, and its position inside the arena and outside every static
 // explicit obstacle.
 void CheckPlacedTarget(const Checker& c, const Scenario& s, int i) {
   const std::string path = "targets.placed[" + std::to_string(i) + "]";
   const Target& tg = s.targets().placed(i);
-  const float arena = s.arena_size();
-  c.CheckMotion(path + ".motion", tg.motion(), arena);
-  if (!tg.has_position()) return;
-  c.Inside(path + ".position", tg.position(), arena);
-  for (int j = 0; j < s.obstacles_size(); ++j) {
-    const Obstacle& o = s.obstacles(j);
-    if (o.motion().pattern() != Motion::STATIC) continue;
-    const ShapeGeom g = MakeShape(o.shape(), ToVec(o.center()), ToVec(o.size()));
-    if (DistanceToShape(g, ToVec(tg.position())) <= 0)
-      c.Fail(path + ".position", "lies inside obstacles[" + std::to_string(j) + "]");
-  }
+  c.CheckMotion(path + ".motion", tg.motion(), s.arena_size());
+  if (tg.has_position()) CheckTargetPosition(c, s, path + ".position", tg.position(), {});
 }
 
 void CheckTargets(const Checker& c, const Scenario& s) {
@@ -143,6 +150,8 @@ void CheckEvents(const Checker& c, const Scenario& s) {
   for (int i = 0; i < s.targets().placed_size(); ++i)
     tracked[i] = !s.targets().placed(i).inactive();
   auto count = [&tracked] { return std::count(tracked.begin(), tracked.end(), 1); };
+  std::vector<char> in_world(s.obstacles_size());
+  for (int j = 0; j < s.obstacles_size(); ++j) in_world[j] = !s.obstacles(j).inactive();
   if (count() == 0)
     c.Fail("targets.placed", "every target is inactive; at least one must be tracked");
   for (int i = 0; i < s.events_size(); ++i) {
@@ -153,7 +162,8 @@ void CheckEvents(const Checker& c, const Scenario& s) {
     c.InRange(path + ".target", e.target(), 0, s.targets().count() - 1);
     if (e.add_target() && e.remove_target())
       c.Fail(path + ".remove_target", "an event either adds or removes its target");
-    if (e.has_position()) c.Inside(path + ".position", e.position(), s.arena_size());
+    if (e.has_position() && e.random_position())
+      c.Fail(path + ".random_position", "an event relocates to a position or at random, not both");
     if (e.has_motion()) c.CheckMotion(path + ".motion", e.motion(), s.arena_size());
     if (e.has_speed()) c.Positive(path + ".speed", e.speed());
     for (int k = 0; k < e.add_obstacles_size(); ++k)
@@ -162,6 +172,10 @@ void CheckEvents(const Checker& c, const Scenario& s) {
     for (int k = 0; k < e.remove_obstacles_size(); ++k)
       c.InRange(path + ".remove_obstacles[" + std::to_string(k) + "]", e.remove_obstacles(k), 0,
                 s.obstacles_size() - 1);
+    // A new position is checked against the obstacles in the world once the event has acted.
+    for (int k : e.add_obstacles()) in_world[k] = 1;
+    for (int k : e.remove_obstacles()) in_world[k] = 0;
+    if (e.has_position()) CheckTargetPosition(c, s, path + ".position", e.position(), in_world);
     if (e.add_target()) tracked[e.target()] = 1;
     if (e.remove_target()) tracked[e.target()] = 0;
     if (count() == 0) c.Fail(path + ".remove_target", "removes the last tracked target");
@@ -176,7 +190,13 @@ void CheckVoxels(const Checker& c, const Scenario& s) {
                              " voxels per axis; at most 400 are allowed");
 }
 
-void CheckIslands(const Checker& c, const Islands& isl) {
+void CheckIslands(const Checker& c, const Islands& isl, int agents) {
+  // The decentralised protocol keeps an N x N table per agent pair and merges in O(N^3) a
+  // step: fine for swarms of tens, not for thousands.
+  if (isl.assignment() == Islands::DECENTRALISED && agents > kMaxDecentralisedAgents)
+    c.Fail("agents.count", std::to_string(agents) + " agents: the decentralised assignment " +
+                               "handles at most " + std::to_string(kMaxDecentralisedAgents) +
+                               "; set islands { assignment: CENTRAL }");
   c.Positive("islands.cluster_distance", isl.cluster_distance());
   c.Positive("islands.reassign_period", isl.reassign_period());
   c.InRange("islands.hysteresis", isl.hysteresis(), 0, 1);
@@ -239,7 +259,7 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   CheckEvents(c, s);
   c.Positive("episode_steps", s.episode_steps());
   CheckVoxels(c, s);
-  CheckIslands(c, s.islands());
+  CheckIslands(c, s.islands(), s.agents().count());
   c.NonNegative("rewards.multi_swarm_weight", s.rewards().multi_swarm_weight());
   CheckFreeSpace(c, s);
 }

@@ -8,6 +8,10 @@
 
 namespace swarm {
 
+// The largest swarm the decentralised island assignment takes (world/islands.h: its tables
+// are N x N per agent and a step merges them in O(N^3)).
+inline constexpr int kMaxDecentralisedAgents = 256;
+
 // Reads and validates a scenario; throws ConfigError "FILE:LINE: FIELD: REASON".
 Scenario LoadScenario(const std::string& path);
 

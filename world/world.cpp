@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "world/flight_controller.h"
 #include "world/scenario.h"
@@ -170,6 +171,9 @@ void World::BlockStaticObstacles() {
 void World::SetObstacleActive(int i, bool active) {
   if (state_.obstacle_active[i] == active) return;
   state_.obstacle_active[i] = active;
+  // A moving obstacle starts its motion afresh where it was put in, instead of jumping to
+  // where the motion's clock would have taken it.
+  if (active) state_.obstacle_movers[i].t0 = state_.step * model_.dt;
   btRigidBody* body = bullet_->obstacles[i].get();
   if (active)
     bullet_->world.addRigidBody(body, kObstacleGroup, kAgentGroup);
@@ -364,13 +368,22 @@ void World::FireEvents() {
   }
 }
 
-void World::UpdateSurroundStreak() {
-  int surrounding = 0;
+SurroundShares World::surround_shares() const {
+  int close = 0, far = 0;
   for (int a = 0; a < model_.num_agents; ++a) {
     const float d = Distance(state_.agent_pos[a], state_.target_pos[state_.agent_target[a]]);
-    surrounding += d >= model_.ds && d <= model_.dc;
+    close += d < model_.ds;
+    far += d > model_.dc;
   }
-  if (surrounding >= 0.8f * model_.num_agents)
+  const double n = model_.num_agents;
+  return {close / n, (n - close - far) / n, far / n};
+}
+
+SurroundShares SurroundSharesOf(const World& world) { return world.surround_shares(); }
+double SurroundFraction(const World& world) { return world.surround_shares().surround; }
+
+void World::UpdateSurroundStreak() {
+  if (surround_shares().surround >= kSurroundQuorum)
     ++state_.surround_streak;
   else
     state_.surround_streak = 0;
@@ -463,7 +476,8 @@ void World::AssignDecentrally(bool recluster, bool settle) {
     if (!recluster && !settle && (state_.step + a) % isl.reassign_period() != 0) continue;
     for (int j = 0; j < t; ++j)
       state_.island_cost[static_cast<size_t>(a) * t + j] =
-          state_.target_active[j] ? CostToTarget(state_.agent_pos[a], j) : 0.0f;
+          state_.target_active[j] ? CostToTarget(state_.agent_pos[a], j)
+                                  : std::numeric_limits<float>::infinity();  // never read
   }
   const DecentralisedParams params{isl.reassign_period(), isl.hysteresis(), model_.dc};
   // At reset the swarm is on the launch pad, where everyone hears everyone.
@@ -608,8 +622,9 @@ void World::DetectEvents() {
   const Rewards& w = model_.scenario.rewards();
   for (int a = 0; a < n; ++a) {
     const Vec3f p = state_.agent_pos[a];
-    scratch_.outside[a] = p.x < 0 || p.y < 0 || p.z < 0 || p.x > model_.arena ||
-                          p.y > model_.arena || p.z > model_.arena;
+    // Written so that a NaN position counts as outside (and is respawned).
+    scratch_.outside[a] = !(p.x >= 0 && p.y >= 0 && p.z >= 0 && p.x <= model_.arena &&
+                            p.y <= model_.arena && p.z <= model_.arena);
     const bool new_contact = scratch_.touching_agent[a] && !state_.prev_touching_agent[a];
     state_.events.obstacle_collisions += scratch_.touching_obstacle[a];
     state_.events.agent_collisions += new_contact;

@@ -1,6 +1,8 @@
 // One simulated arena: Bullet dynamics, obstacles, targets, sensors, geodesic fields,
-// island modelling and the paper's rewards. Step() is allocation-free. A World is a const
-// WorldModel (what the scenario fixes), a WorldState (what changes) and Bullet's objects.
+// island modelling, scheduled events and the paper's rewards. Step() is allocation-free but
+// in a step where a scenario event fires (a new Motion, a body added to Bullet's world). A
+// World is a const WorldModel (what the scenario fixes), a WorldState (what changes) and
+// Bullet's objects.
 #pragma once
 
 #include <memory>
@@ -16,6 +18,15 @@
 #include "world/world_state.h"
 
 namespace swarm {
+
+// Fractions of agents closer than D_s to their assigned target now, within [D_s, D_c]
+// (surrounding it), and farther than D_c.
+struct SurroundShares {
+  double too_close = 0, surround = 0, too_far = 0;
+};
+// The swarm "surrounds" when at least this fraction of its agents does (the first surround
+// step of the metrics, Event.surrounded_for).
+inline constexpr double kSurroundQuorum = 0.8;
 
 class World {
  public:
@@ -64,6 +75,7 @@ class World {
   int num_components() const { return state_.num_components; }
   const RewardTerms& reward_terms() const { return state_.terms; }
   const StepEvents& events() const { return state_.events; }
+  SurroundShares surround_shares() const;
   // The decentralised assignment's state and message counters (Islands.assignment).
   const DecentralisedAssignment& islands() const { return state_.islands; }
 
@@ -133,5 +145,9 @@ class World {
   std::unique_ptr<Bullet> bullet_;
   TofSensors tof_sensors_;  // Eq. 3's rays and their candidate buffer
 };
+
+// world.surround_shares(), and its surround fraction.
+SurroundShares SurroundSharesOf(const World& world);
+double SurroundFraction(const World& world);
 
 }  // namespace swarm

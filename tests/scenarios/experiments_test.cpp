@@ -94,12 +94,6 @@ TEST(Experiments, SplitAndMerge) {
   }
 }
 
-}  // namespace
-}  // namespace swarm
-
-namespace swarm {
-namespace {
-
 // The figures' events (scenarios/fig*.pbtxt), measured through EpisodeResult::events.
 std::vector<EpisodeResult> RunSeeds(const std::string& name) {
   const Scenario s = Load(name);

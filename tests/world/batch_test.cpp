@@ -90,22 +90,41 @@ TEST(WorldBatch, ResetsAWorldWhenItsEpisodeEnds) {
   EXPECT_EQ(batch.world(0).step(), 1);
 }
 
+// The paths the forces and the islands add: gravity, drag, wind with gusts, a target that
+// is never tracked (Target.inactive), and either island assignment.
+Scenario Windy(Islands::Assignment assignment) {
+  Scenario s = Busy(100000);
+  s.mutable_physics()->set_gravity(9.81f);
+  s.mutable_physics()->set_linear_drag(0.37f);
+  s.mutable_physics()->mutable_wind()->mutable_mean()->set_x(1);
+  s.mutable_physics()->mutable_wind()->set_gust_std(0.5f);
+  s.mutable_targets()->set_count(4);
+  for (int i = 0; i < 4; ++i) s.mutable_targets()->add_placed()->set_inactive(i == 3);
+  s.mutable_islands()->set_assignment(assignment);
+  ValidateScenario(s, nullptr);
+  return s;
+}
+
 TEST(WorldBatch, StepLoopDoesNotAllocate) {
-  WorldBatch batch(Busy(100000), 2, 3);
-  std::vector<float> actions(3 * batch.total_agents());
-  for (int i = 0; i < 300; ++i) {  // warm-up: buffers reach their working size
-    ScriptedBatchActions(batch, actions);
-    batch.Step(actions);
+  for (const Scenario& scenario :
+       {Busy(100000), Windy(Islands::DECENTRALISED), Windy(Islands::CENTRAL)}) {
+    SCOPED_TRACE(Islands::Assignment_Name(scenario.islands().assignment()));
+    WorldBatch batch(scenario, 2, 3);
+    std::vector<float> actions(3 * batch.total_agents());
+    for (int i = 0; i < 300; ++i) {  // warm-up: buffers reach their working size
+      ScriptedBatchActions(batch, actions);
+      batch.Step(actions);
+    }
+    allocations = 0;
+    counting = true;
+    for (int i = 0; i < 600; ++i) {
+      ScriptedBatchActions(batch, actions);
+      batch.Step(actions);
+    }
+    counting = false;
+    EXPECT_EQ(allocations.load(), 0);
+    for (float r : batch.rewards()) ASSERT_TRUE(std::isfinite(r));
   }
-  allocations = 0;
-  counting = true;
-  for (int i = 0; i < 600; ++i) {
-    ScriptedBatchActions(batch, actions);
-    batch.Step(actions);
-  }
-  counting = false;
-  EXPECT_EQ(allocations.load(), 0);
-  for (float r : batch.rewards()) ASSERT_TRUE(std::isfinite(r));
 }
 
 }  // namespace

@@ -236,6 +236,22 @@ TEST(Events, BadEventsAreRefusedNamingTheField) {
   s.add_events();
   s.add_events()->set_speed(-1);
   EXPECT_NE(Refusal(s).find("events[1].speed"), std::string::npos) << Refusal(s);
+  // A relocation into an obstacle that is in the world at that moment.
+  s = Base(2);
+  Obstacle* box = s.add_obstacles();
+  Set(box->mutable_center(), {10, 10, 10});
+  Set(box->mutable_size(), {4, 4, 4});
+  box->set_inactive(true);
+  Set(s.add_events()->mutable_position(), {10, 10, 10});  // not in the world yet: fine
+  EXPECT_EQ(Refusal(s), "");
+  s.mutable_events(0)->add_add_obstacles(0);
+  EXPECT_NE(Refusal(s).find("events[0].position: lies inside obstacles[0]"), std::string::npos)
+      << Refusal(s);
+  s = Base(2);
+  Event* both = s.add_events();
+  Set(both->mutable_position(), {5, 5, 5});
+  both->set_random_position(true);
+  EXPECT_NE(Refusal(s).find("events[0].random_position"), std::string::npos) << Refusal(s);
 }
 
 }  // namespace

@@ -133,12 +133,6 @@ TEST(EpisodeMetricsTest, CollisionsPerAgentAreCountsOverAgents) {
   EXPECT_DOUBLE_EQ(r.obstacle_collisions_per_agent, r.obstacle_collisions / 4.0);
 }
 
-}  // namespace
-}  // namespace swarm
-
-namespace swarm {
-namespace {
-
 // Each scenario event is measured until the next fires: the relocation at step 3 takes the
 // target away from the held drones (lost at once, never regained in its span), the one at
 // step 6 brings it back (never lost). The mean z offset of drones level with the target is 0.

@@ -7,6 +7,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <string>
 #include <vector>
 
 #include "world/scenario.h"
@@ -98,6 +100,24 @@ TEST(Physics, HoveringUsesTheSameThrustLimit) {
   EXPECT_NEAR(after.vel.z, -(13 - 12) * 1.0f, 0.05f);
 }
 
+// Saturation keeps the commanded direction, the weight's support included: from hover under
+// gravity 9.81 a full sideways command (acceleration 60 asked, 6 units/s over tau 0.1 s)
+// gets nearly all of the thrust sideways, 12 * 60 / |(60, 0, 9.81)| = 11.84, and the drone
+// sinks while the command lasts.
+TEST(Physics, SaturationTipsTheThrustAndCostsHeight) {
+  Scenario s = OneDrone();
+  s.mutable_physics()->set_gravity(9.81f);
+  ValidateScenario(s, nullptr);
+  World w(s, 1);
+  const Motion3 hover = Hold(&w, {0, 0, 0}, 15, {5, 50, 50});
+  std::vector<float> actions = {1, 0, 0}, obs(w.obs_size()), rewards(1);
+  w.Step(actions, obs, rewards);
+  const float ax = w.agent_velocities()[0].x / 0.02f;
+  EXPECT_NEAR(ax, 12 * 60 / std::sqrt(60 * 60 + 9.81f * 9.81f), 0.2f);
+  const Motion3 go = Hold(&w, {1, 0, 0}, 0.5f);
+  EXPECT_LT(go.pos.z, hover.pos.z - 0.3f);
+}
+
 // Wind pushes through the drag: with the proportional controller the drone drifts downwind
 // at v = drag w / (Kp + drag); with the integral it settles x_ss = drag w / Ki downwind.
 TEST(Physics, WindDriftsADroneThroughTheDrag) {
@@ -115,15 +135,27 @@ TEST(Physics, WindDriftsADroneThroughTheDrag) {
   EXPECT_NEAR(settled.vel.x, 0, 1e-3f);
 }
 
-TEST(Physics, WindWithoutDragIsRefused) {
-  Scenario s = OneDrone();
-  s.mutable_physics()->mutable_wind()->set_gust_std(1);
+std::string Refusal(const Scenario& s) {
   try {
     ValidateScenario(s, nullptr);
-    FAIL() << "accepted wind without drag";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("physics.wind"), std::string::npos) << e.what();
+    return e.what();
   }
+  return "";
+}
+
+// Wind without drag would do nothing; a NaN or infinite wind would make NaN positions.
+TEST(Physics, WindWithoutDragOrNotFiniteIsRefused) {
+  Scenario s = OneDrone();
+  s.mutable_physics()->mutable_wind()->set_gust_std(1);
+  EXPECT_NE(Refusal(s).find("physics.wind: acts through the drag"), std::string::npos)
+      << Refusal(s);
+  s.mutable_physics()->set_linear_drag(0.25f);
+  s.mutable_physics()->mutable_wind()->mutable_mean()->set_x(std::nanf(""));
+  EXPECT_NE(Refusal(s).find("physics.wind.mean.x"), std::string::npos) << Refusal(s);
+  s.mutable_physics()->mutable_wind()->clear_mean();
+  s.mutable_physics()->mutable_wind()->set_gust_std(std::numeric_limits<float>::infinity());
+  EXPECT_NE(Refusal(s).find("physics.wind.gust_std"), std::string::npos) << Refusal(s);
 }
 
 // Gusts: an Ornstein-Uhlenbeck process per axis with the stationary deviation asked for, the

@@ -87,8 +87,16 @@ const BadFile kBadFiles[] = {
      "agents {\n"
      "  radius: 0.5\n"
      "  count: 2000\n"  // line 5
-     "}\n",
+     "}\n"
+     "islands { assignment: CENTRAL }\n",
      5, "agents.count", "free space"},
+    // The decentralised island assignment takes at most 256 agents.
+    {"too_many_for_decentralised.pbtxt",
+     "name: \"big\"\n"
+     "agents {\n"
+     "  count: 300\n"  // line 3
+     "}\n",
+     3, "agents.count", "set islands { assignment: CENTRAL }"},
     // Box [8, 12]^3; the target at (10, 11, 10) is inside it.
     {"target_in_obstacle.pbtxt",
      "arena_size: 20\n"
