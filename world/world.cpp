@@ -406,7 +406,8 @@ float World::DistanceToTarget(const Vec3f& p, int target, Vec3f* direction) {
     float d = -1;
     if (!state_.grid.LineOfSight(p, goal)) {
       // A field whose source is off by less than a voxel, or 20% of the way, still guides
-      // (10% cost exp6c a third more field work; docs/benchmarks.md).
+      // (10% cost exp6c about a quarter more geodesic time; docs/benchmarks.md, "Forces,
+      // events, decentralised islands").
       const float tolerance = std::max(state_.grid.voxel(), 0.2f * Distance(p, goal));
       GeodesicField& f = Field(target, true, tolerance);
       d = f.DistanceAt(p);
