@@ -195,15 +195,30 @@ void DecentralisedAssignment::Move(int k, int target) {
   sim_target_[k] = target;
 }
 
+int DecentralisedAssignment::ClusterOf(int target) const {
+  return Active(target) ? label_[target] : -1;
+}
+
+void DecentralisedAssignment::SortByKey(int m) {
+  std::sort(order_.begin(), order_.begin() + m,
+            [&](int i, int j) { return key_[i] < key_[j] || (key_[i] == key_[j] && i < j); });
+}
+
 void DecentralisedAssignment::Decide(int a, const DecentralisedParams& params) {
-  const float hysteresis = params.hysteresis;
   const std::span<const Entry> row =
       std::span<const Entry>(tables_[1 - cur_]).subspan(static_cast<size_t>(a) * n_, n_);
-  auto cluster = [&](int target) { return Active(target) ? label_[target] : -1; };
+  Snapshot(a, params, row);
+  Balance(row);
+  MoveToCheaper(row, params.hysteresis);
+  Swap(row, params.hysteresis);
+}
+
+void DecentralisedAssignment::Snapshot(int a, const DecentralisedParams& params,
+                                       std::span<const Entry> row) {
   for (int c = 0; c < clusters_; ++c) counts_[c] = 0;
   for (int k = 0; k < n_; ++k) {
     const Entry& e = row[k];
-    sim_target_[k] = e.stamp >= 0 && cluster(e.target) >= 0 ? e.target : -1;
+    sim_target_[k] = e.stamp >= 0 && ClusterOf(e.target) >= 0 ? e.target : -1;
     if (sim_target_[k] >= 0) ++counts_[label_[e.target]];
   }
   // An agent out of range is counted where it was last heard of, but it takes no part in
@@ -228,18 +243,20 @@ void DecentralisedAssignment::Decide(int a, const DecentralisedParams& params) {
     shed_[c] = shed_[c] == counts_[c] ? excess : excess * shed_[c] / std::max(1, counts_[c]);
     admit_[c] = in_range == known ? room : room * in_range / std::max(1, known);
   }
-  auto by_key = [&](int i, int j) { return key_[i] < key_[j] || (key_[i] == key_[j] && i < j); };
-  // 1. Balance: the excess of over-quota clusters, smallest switching regret first.
+}
+
+void DecentralisedAssignment::Balance(std::span<const Entry> row) {
+  // 1. The excess of over-quota clusters, smallest switching regret first.
   int m = 0;
   for (int k = 0; k < n_; ++k) {
     if (sim_target_[k] < 0 || fixed_[k]) continue;
-    const int c = label_[sim_target_[k]], d = cluster(row[k].room_target);
+    const int c = label_[sim_target_[k]], d = ClusterOf(row[k].room_target);
     if (counts_[c] > quota_[c] && d >= 0 && d != c) {
       order_[m++] = k;
       key_[k] = row[k].room_cost - row[k].cost;
     }
   }
-  std::sort(order_.begin(), order_.begin() + m, by_key);
+  SortByKey(m);
   for (int i = 0; i < m; ++i) {
     const int k = order_[i], c = label_[sim_target_[k]], d = label_[row[k].room_target];
     if (shed_[c] > 0 && admit_[d] > 0) {
@@ -247,17 +264,20 @@ void DecentralisedAssignment::Decide(int a, const DecentralisedParams& params) {
       --shed_[c], --admit_[d];
     }
   }
+}
+
+void DecentralisedAssignment::MoveToCheaper(std::span<const Entry> row, float hysteresis) {
   // 2. Hysteresis: to a cluster with room that is clearly cheaper.
-  m = 0;
+  int m = 0;
   for (int k = 0; k < n_; ++k) {
     if (sim_target_[k] < 0 || fixed_[k] || sim_target_[k] != row[k].target) continue;
-    const int c = label_[sim_target_[k]], d = cluster(row[k].room_target);
+    const int c = label_[sim_target_[k]], d = ClusterOf(row[k].room_target);
     if (d >= 0 && d != c && row[k].room_cost < (1 - hysteresis) * row[k].cost) {
       order_[m++] = k;
       key_[k] = row[k].room_cost - row[k].cost;
     }
   }
-  std::sort(order_.begin(), order_.begin() + m, by_key);
+  SortByKey(m);
   for (int i = 0; i < m; ++i) {
     const int k = order_[i], d = label_[row[k].room_target];
     if (admit_[d] > 0) {
@@ -265,12 +285,15 @@ void DecentralisedAssignment::Decide(int a, const DecentralisedParams& params) {
       --admit_[d];
     }
   }
+}
+
+void DecentralisedAssignment::Swap(std::span<const Entry> row, float hysteresis) {
   // 3. Swaps between two clusters each of whose agents prefers the other's, largest gains
   // paired first.
-  m = 0;
+  int m = 0;
   for (int k = 0; k < n_; ++k) {
     if (sim_target_[k] < 0 || fixed_[k] || sim_target_[k] != row[k].target) continue;
-    const int c = label_[sim_target_[k]], d = cluster(row[k].pref_target);
+    const int c = label_[sim_target_[k]], d = ClusterOf(row[k].pref_target);
     if (d >= 0 && d != c) {
       order_[m++] = k;
       key_[k] = row[k].cost - row[k].pref_cost;

@@ -217,6 +217,16 @@ class DecentralisedAssignment {
   bool Consistent(int a, const DecentralisedParams& params) const;
   // The greedy of a round over agent a's table; fills sim_target_ and counts_.
   void Decide(int a, const DecentralisedParams& params);
+  // Its parts: the table's choices and counts, who is in range and the group's shares;
+  // then (1) balance, (2) moves to a clearly cheaper cluster with room, (3) swaps.
+  void Snapshot(int a, const DecentralisedParams& params, std::span<const Entry> row);
+  void Balance(std::span<const Entry> row);
+  void MoveToCheaper(std::span<const Entry> row, float hysteresis);
+  void Swap(std::span<const Entry> row, float hysteresis);
+  // target_cluster of an active target, -1 for an inactive one.
+  int ClusterOf(int target) const;
+  // Sorts order_[0, m) by key_, ties by agent id.
+  void SortByKey(int m);
   // Moves agent k to `target` in Decide's simulation, keeping counts_.
   void Move(int k, int target);
 
