@@ -8,6 +8,8 @@
 #include <cstring>
 #include <filesystem>
 
+#include "common/log.h"
+
 namespace swarm {
 namespace {
 
@@ -54,6 +56,12 @@ std::string WriteFileAtomically(const std::string& path, std::string_view bytes)
   const std::string why = synced ? "" : Failed(dir, "fsync of the folder failed");
   ::close(dfd);
   return why;
+}
+
+bool WriteFileAtomicallyOrLog(const std::string& path, std::string_view bytes) {
+  const std::string error = WriteFileAtomically(path, bytes);
+  if (!error.empty()) spdlog::error("{}", error);
+  return error.empty();
 }
 
 }  // namespace swarm

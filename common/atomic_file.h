@@ -10,5 +10,7 @@ namespace swarm {
 
 // Replaces `path` with `bytes`. Returns "" on success, else what failed ("PATH: reason").
 std::string WriteFileAtomically(const std::string& path, std::string_view bytes);
+// The same for the tools' outputs: logs what failed as an error; whether it succeeded.
+bool WriteFileAtomicallyOrLog(const std::string& path, std::string_view bytes);
 
 }  // namespace swarm

@@ -760,12 +760,6 @@ std::string Draw(const Options& opt, const Entry& entry, int index, const std::v
   return swarm::RunGnuplot(dir.path() / "plot.gp") ? png : "";
 }
 
-bool Save(const std::string& path, const std::string& bytes) {
-  const std::string error = swarm::WriteFileAtomically(path, bytes);
-  if (!error.empty()) spdlog::error("{}", error);
-  return error.empty();
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -826,8 +820,9 @@ int main(int argc, char** argv) {
     drawn += !rep.pictures[i].empty();
   }
   rep.seconds = progress.Seconds();
-  ok &= Save((fs::path(opt.out) / "eval.json").string(), EvalJson(rep));
-  ok &= Save((fs::path(opt.out) / "eval.md").string(), EvalMarkdown(rep));
+  ok &= swarm::WriteFileAtomicallyOrLog((fs::path(opt.out) / "eval.json").string(), EvalJson(rep));
+  ok &=
+      swarm::WriteFileAtomicallyOrLog((fs::path(opt.out) / "eval.md").string(), EvalMarkdown(rep));
   spdlog::info("{} runs in {:.1f}s; wrote {}/eval.json, {}/eval.md and {} pictures{}", runs.size(),
                rep.seconds, opt.out, opt.out, drawn,
                ok ? "" : "; some scenarios were refused or failed (see above)");

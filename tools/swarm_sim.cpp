@@ -144,12 +144,6 @@ std::vector<swarm::EpisodeResult> Run(const Options& opt, swarm::Controller* con
   return results;
 }
 
-bool Save(const std::string& path, const std::string& bytes) {
-  const std::string error = swarm::WriteFileAtomically(path, bytes);
-  if (!error.empty()) spdlog::error("{}", error);
-  return error.empty();
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -174,8 +168,10 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < results.size(); ++i)
       out << "  " << results[i].ToJson() << (i + 1 < results.size() ? ",\n" : "\n");
     out << "]\n";
-    if (!Save(opt.metrics, out.str())) return 1;
+    if (!swarm::WriteFileAtomicallyOrLog(opt.metrics, out.str())) return 1;
   }
-  if (!opt.replay.empty() && !Save(opt.replay, replay.SerializeAsString())) return 1;
+  if (!opt.replay.empty() &&
+      !swarm::WriteFileAtomicallyOrLog(opt.replay, replay.SerializeAsString()))
+    return 1;
   return 0;
 }

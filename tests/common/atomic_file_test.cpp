@@ -8,6 +8,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "tests/common/log_capture.h"
+
 namespace swarm {
 namespace {
 
@@ -46,6 +48,14 @@ TEST_F(AtomicFileTest, AFolderThatIsNotThereIsNamedInTheErrorAndNothingIsWritten
   const std::string error = WriteFileAtomically(path, "x");
   EXPECT_NE(error.find(path + ".tmp: cannot create"), std::string::npos) << error;
   EXPECT_FALSE(std::filesystem::exists(path));
+}
+
+TEST_F(AtomicFileTest, OrLogSaysWhatFailedAsAnError) {
+  const std::string path = (dir_ / "missing" / "eval.md").string();
+  const testing::LogCapture log;
+  EXPECT_FALSE(WriteFileAtomicallyOrLog(path, "x"));
+  EXPECT_EQ(log.Count(spdlog::level::err, path + ".tmp: cannot create"), 1);
+  EXPECT_TRUE(WriteFileAtomicallyOrLog((dir_ / "eval.md").string(), "x"));
 }
 
 TEST_F(AtomicFileTest, AFailedRenameKeepsTheOldFileAndRemovesTheTemporary) {
