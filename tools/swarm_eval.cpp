@@ -423,16 +423,10 @@ struct Stats {
   double mean = 0, std = 0, min = 0, max = 0;
 };
 
-Stats StatsOf(const Column& c, const std::vector<const swarm::EpisodeResult*>& episodes) {
-  std::vector<double> v;
+// Mean, std, min and max of `v`; `missing` episodes had no value.
+Stats Summarise(const std::vector<double>& v, int missing) {
   Stats s;
-  for (const swarm::EpisodeResult* r : episodes) {
-    if (std::string(c.key) == "first_surround_step" && r->first_surround_step < 0) {
-      ++s.missing;
-      continue;
-    }
-    v.push_back(c.of(*r));
-  }
+  s.missing = missing;
   s.count = static_cast<int>(v.size());
   if (v.empty()) return s;
   s.min = *std::min_element(v.begin(), v.end());
@@ -441,6 +435,18 @@ Stats StatsOf(const Column& c, const std::vector<const swarm::EpisodeResult*>& e
   for (double x : v) s.std += (x - s.mean) * (x - s.mean) / v.size();
   s.std = std::sqrt(s.std);
   return s;
+}
+
+Stats StatsOf(const Column& c, const std::vector<const swarm::EpisodeResult*>& episodes) {
+  std::vector<double> v;
+  int missing = 0;
+  for (const swarm::EpisodeResult* r : episodes) {
+    if (std::string(c.key) == "first_surround_step" && r->first_surround_step < 0)
+      ++missing;
+    else
+      v.push_back(c.of(*r));
+  }
+  return Summarise(v, missing);
 }
 
 // One scenario's episodes for one controller, in seed order.
@@ -587,23 +593,17 @@ std::string EventsMarkdown(const Report& rep) {
       // Over the episodes where `applies` holds; -1 counts as `never` (e.g. "kept": the
       // swarm never lost its targets), other values go into the mean.
       auto column = [&](auto get, int decimals, const char* never, auto applies) {
-        Stats s;
         std::vector<double> v;
+        int missing = 0;
         for (const swarm::EpisodeResult* r : episodes) {
           if (k >= r->events.size() || !applies(r->events[k])) continue;
           const double x = get(r->events[k]);
           if (never != nullptr && x < 0)
-            ++s.missing;
+            ++missing;
           else
             v.push_back(x);
         }
-        s.count = static_cast<int>(v.size());
-        if (!v.empty()) {
-          s.min = *std::min_element(v.begin(), v.end());
-          s.max = *std::max_element(v.begin(), v.end());
-          for (double x : v) s.mean += x / v.size();
-        }
-        std::string cell = Cell(Column{"", "", decimals, nullptr}, s);
+        std::string cell = Cell(Column{"", "", decimals, nullptr}, Summarise(v, missing));
         if (never != nullptr && cell.size() >= 5 && cell.compare(cell.size() - 5, 5, "never") == 0)
           cell.replace(cell.size() - 5, 5, never);
         return cell;
