@@ -22,6 +22,10 @@ constexpr float kTwoPi = 6.283185307179586f;
 btVector3 Bt(const Vec3f& v) { return {v.x, v.y, v.z}; }
 Vec3f FromBt(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
 
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 Vec3f Clamp(const Vec3f& p, const Vec3f& lo, const Vec3f& hi) {
   return {std::clamp(p.x, lo.x, hi.x), std::clamp(p.y, lo.y, hi.y), std::clamp(p.z, lo.z, hi.z)};
 }
@@ -413,8 +417,7 @@ float World::DistanceToTarget(const Vec3f& p, int target, Vec3f* direction) {
       d = f.DistanceAt(p);
       if (d >= 0) *direction = f.DirectionAt(p);
     }
-    state_.geodesic_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    state_.geodesic_seconds += SecondsSince(start);
     if (d >= 0) return d;
   }
   *direction = Normalized(goal - p);
@@ -441,15 +444,11 @@ void World::AssignIslands(bool recluster, bool settle) {
   const bool period = state_.step % isl.reassign_period() == 0;
   const auto start = std::chrono::steady_clock::now();
   if (recluster || settle || period) ClusterActiveTargets();
-  if (isl.assignment() == Islands::CENTRAL)
-    AssignCentrally(recluster || settle);
-  else
-    AssignDecentrally(recluster, settle);
+  const double solving = isl.assignment() == Islands::CENTRAL
+                             ? AssignCentrally(recluster || settle)
+                             : AssignDecentrally(recluster, settle);
   if (model_.scenario.distance() == GEODESIC)
-    state_.geodesic_seconds +=
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() -
-        state_.assignment_seconds;
-  state_.assignment_seconds = 0;
+    state_.geodesic_seconds += SecondsSince(start) - solving;
 }
 
 void World::ClusterActiveTargets() {
@@ -469,7 +468,7 @@ void World::ClusterActiveTargets() {
   scratch_.num_active = active;
 }
 
-void World::AssignDecentrally(bool recluster, bool settle) {
+double World::AssignDecentrally(bool recluster, bool settle) {
   const int t = num_targets(), n = model_.num_agents;
   const auto& isl = model_.scenario.islands();
   // Each agent measures its costs every reassign_period steps, the agents in turn.
@@ -490,18 +489,18 @@ void World::AssignDecentrally(bool recluster, bool settle) {
     state_.islands.Settle(params, obs, 50 * isl.reassign_period());
   else
     state_.islands.Step(params, obs);
-  state_.assignment_seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double solving = SecondsSince(start);
   std::copy(state_.islands.agent_target().begin(), state_.islands.agent_target().end(),
             state_.agent_target.begin());
   std::copy(state_.islands.agent_cluster().begin(), state_.islands.agent_cluster().end(),
             state_.agent_cluster.begin());
+  return solving;
 }
 
-void World::AssignCentrally(bool force) {
+double World::AssignCentrally(bool force) {
   const int t = num_targets(), n = model_.num_agents;
   const auto& isl = model_.scenario.islands();
-  if (!force && state_.step % isl.reassign_period() != 0) return;
+  if (!force && state_.step % isl.reassign_period() != 0) return 0;
   const std::span<const int> ids(scratch_.active_targets.data(), scratch_.num_active);
   ClusterQuotas(n, std::span<const int>(scratch_.active_cluster.data(), scratch_.num_active),
                 state_.num_clusters, scratch_.quota);
@@ -529,8 +528,7 @@ void World::AssignCentrally(bool force) {
                   state_.prev_target_cluster.begin());
   const auto start = std::chrono::steady_clock::now();
   std::span<const int> column = scratch_.assignment.Solve(scratch_.cost, n);
-  state_.assignment_seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double solving = SecondsSince(start);
   float best = 0;
   for (int a = 0; a < n; ++a) best += scratch_.cost[static_cast<size_t>(a) * n + column[a]];
   if (clusters_changed || best < (1.0f - isl.hysteresis()) * current) {
@@ -547,6 +545,7 @@ void World::AssignCentrally(bool force) {
       if (best_d < 0 || d < best_d) best_d = d, state_.agent_target[a] = j;
     }
   }
+  return solving;
 }
 
 void World::SenseAll() {

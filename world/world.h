@@ -118,8 +118,9 @@ class World {
   // `settle`: the decentralised swarm gossips until it agrees (reset, Sense()).
   void AssignIslands(bool recluster, bool settle);
   void ClusterActiveTargets();
-  void AssignCentrally(bool force);
-  void AssignDecentrally(bool recluster, bool settle);
+  // Each returns the seconds spent solving (not in geodesic costs).
+  double AssignCentrally(bool force);
+  double AssignDecentrally(bool recluster, bool settle);
   void SenseAll();
   void ComputeRewards();
   void DetectEvents();

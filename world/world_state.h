@@ -101,7 +101,6 @@ struct WorldState {
 
   // Counters for benchmarks (World's accessors of the same names say what they count).
   double geodesic_seconds = 0;
-  double assignment_seconds = 0;  // within one AssignIslands: solving, not geodesic costs
   int64_t geodesic_updates = 0;
   int64_t spawn_failures = 0;
 };
