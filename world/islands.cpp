@@ -336,10 +336,21 @@ void DecentralisedAssignment::Step(const DecentralisedParams& params,
   }
   if (live == 0) return;
   ClusterQuotas(n_, label_, clusters_, quota_);
+  Receive(params, obs);
+  WriteOwnEntries(obs);
+  if (tick_ % params.period == 0) Round(params, obs);
+  Broadcast();
+  ++counters_.ticks;
+  counters_.agent_ticks += n_;
+  cur_ = 1 - cur_;
+  ++tick_;
+}
+
+void DecentralisedAssignment::Receive(const DecentralisedParams& params,
+                                      const IslandObservation& obs) {
   const std::vector<Entry>& sent = tables_[cur_];
   std::vector<Entry>& table = tables_[1 - cur_];
   const size_t n = n_;
-  // Receive what the neighbours broadcast at the tick before; the newest stamp wins.
   const float range2 = params.comm_range * params.comm_range;
   for (int a = 0; a < n_; ++a) {
     Entry* row = &table[a * n];
@@ -360,6 +371,11 @@ void DecentralisedAssignment::Step(const DecentralisedParams& params,
       }
     }
   }
+}
+
+void DecentralisedAssignment::WriteOwnEntries(const IslandObservation& obs) {
+  std::vector<Entry>& table = tables_[1 - cur_];
+  const size_t n = n_;
   // Own entries; an agent whose target is gone (or that has none yet) picks the nearest.
   for (int a = 0; a < n_; ++a) {
     Entry& own = table[a * n + a];
@@ -377,31 +393,38 @@ void DecentralisedAssignment::Step(const DecentralisedParams& params,
     }
     changes_since_round_ += Rewrite(a, obs.cost, counts_, true);
   }
-  // A round: every agent runs the greedy over its own table and follows its own outcome.
-  if (tick_ % params.period == 0) {
-    int moves = 0, waits = 0;
-    int64_t rewrites = 0;
-    for (int a = 0; a < n_; ++a) {
-      if (!Consistent(a, params)) {
-        ++waits;
-        continue;
-      }
-      Decide(a, params);
-      const int before = label_[target_[a]], after = label_[sim_target_[a]];
-      float best = 0;
-      target_[a] = NearestIn(a, after, obs.cost, &best);
-      if (after != before) ++moves, ++switches_[a];
-      rewrites += Rewrite(a, obs.cost, counts_, after != before);
+}
+
+void DecentralisedAssignment::Round(const DecentralisedParams& params,
+                                    const IslandObservation& obs) {
+  // Every agent runs the greedy over its own table and follows its own outcome.
+  int moves = 0, waits = 0;
+  int64_t rewrites = 0;
+  for (int a = 0; a < n_; ++a) {
+    if (!Consistent(a, params)) {
+      ++waits;
+      continue;
     }
-    counters_.moves += moves;
-    counters_.waits += waits;
-    settled_ = moves == 0 && waits == 0 && repicks_since_round_ == 0 && changes_since_round_ == 0 &&
-               rewrites == 0;
-    moves_last_round_ = moves;
-    repicks_since_round_ = 0;
-    changes_since_round_ = 0;
+    Decide(a, params);
+    const int before = label_[target_[a]], after = label_[sim_target_[a]];
+    float best = 0;
+    target_[a] = NearestIn(a, after, obs.cost, &best);
+    if (after != before) ++moves, ++switches_[a];
+    rewrites += Rewrite(a, obs.cost, counts_, after != before);
   }
-  // Broadcast.
+  counters_.moves += moves;
+  counters_.waits += waits;
+  settled_ = moves == 0 && waits == 0 && repicks_since_round_ == 0 && changes_since_round_ == 0 &&
+             rewrites == 0;
+  moves_last_round_ = moves;
+  repicks_since_round_ = 0;
+  changes_since_round_ = 0;
+}
+
+void DecentralisedAssignment::Broadcast() {
+  const std::vector<Entry>& table = tables_[1 - cur_];
+  const size_t n = n_;
+  // Each agent broadcasts its table (its cluster is what the World reads).
   for (int a = 0; a < n_; ++a) {
     cluster_[a] = label_[target_[a]];
     int64_t known = 0;
@@ -410,10 +433,6 @@ void DecentralisedAssignment::Step(const DecentralisedParams& params,
     counters_.entries_sent += known;
     counters_.bytes_sent += kHeaderBytes + known * kEntryBytes;
   }
-  ++counters_.ticks;
-  counters_.agent_ticks += n_;
-  cur_ = 1 - cur_;
-  ++tick_;
 }
 
 int DecentralisedAssignment::Settle(const DecentralisedParams& params, const IslandObservation& obs,

@@ -215,6 +215,13 @@ class DecentralisedAssignment {
   // Whether agent a's table is a consistent snapshot: every agent in range heard of since
   // the last move it knows of, and no agent newly heard of in the last two ticks.
   bool Consistent(int a, const DecentralisedParams& params) const;
+  // The parts of a Step: merge what the neighbours broadcast at the tick before (the newest
+  // stamp wins); stamp each agent's own entry and re-pick where its target is gone; a round
+  // of decisions; count the broadcasts.
+  void Receive(const DecentralisedParams& params, const IslandObservation& obs);
+  void WriteOwnEntries(const IslandObservation& obs);
+  void Round(const DecentralisedParams& params, const IslandObservation& obs);
+  void Broadcast();
   // The greedy of a round over agent a's table; fills sim_target_ and counts_.
   void Decide(int a, const DecentralisedParams& params);
   // Its parts: the table's choices and counts, who is in range and the group's shares;
