@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/world/refusal.h"
 #include "world/metrics.h"
 #include "world/scenario.h"
 #include "world/scripted.h"
@@ -213,14 +214,7 @@ TEST(Events, AddAndRemoveAnObstacle) {
   EXPECT_NEAR(w.target_distance()[0], 10.0f, 1e-3f);
 }
 
-std::string Refusal(const Scenario& s) {
-  try {
-    ValidateScenario(s, nullptr);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::Refusal;
 
 TEST(Events, BadEventsAreRefusedNamingTheField) {
   Scenario s = Base(2);

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/world/refusal.h"
 #include "world/scenario.h"
 #include "world/world.h"
 
@@ -135,14 +136,7 @@ TEST(Physics, WindDriftsADroneThroughTheDrag) {
   EXPECT_NEAR(settled.vel.x, 0, 1e-3f);
 }
 
-std::string Refusal(const Scenario& s) {
-  try {
-    ValidateScenario(s, nullptr);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::Refusal;
 
 // Wind without drag would do nothing; a NaN or infinite wind would make NaN positions.
 TEST(Physics, WindWithoutDragOrNotFiniteIsRefused) {
