@@ -308,8 +308,77 @@ struct Pair {
   // ExactTof on the RAW scene: readings more than 1e-3 from rayTest's, and how: rayTest's
   // hit nearer or farther, or only one of the two hits.
   int64_t raw_nearer = 0, raw_farther = 0, raw_only = 0, exact_only = 0;
-  double drift = 0;  // mean |p_raw - p_full| at the episode's end
+  double drift = 0;  // mean |p_raw - p_full| at the episode's end (per episode, not summed)
+
+  // Sums another episode's times and counts into this one.
+  Pair& operator+=(const Pair& p) {
+    for (auto [mine, theirs] : {std::pair{&full_s, p.full_s},
+                                {&ctrl_s, p.ctrl_s},
+                                {&reset_s, p.reset_s},
+                                {&raw_s, p.raw_s},
+                                {&full_geo_s, p.full_geo_s},
+                                {&raw_phys_s, p.raw_phys_s},
+                                {&raw_ray_s, p.raw_ray_s},
+                                {&exact_s, p.exact_s}})
+      *mine += theirs;
+    for (auto [mine, theirs] : {std::pair{&steps, p.steps},
+                                {&full_hits, p.full_hits},
+                                {&raw_hits, p.raw_hits},
+                                {&rays, p.rays},
+                                {&respawns, p.respawns},
+                                {&raw_nearer, p.raw_nearer},
+                                {&raw_farther, p.raw_farther},
+                                {&raw_only, p.raw_only},
+                                {&exact_only, p.exact_only}})
+      *mine += theirs;
+    return *this;
+  }
 };
+
+// The summary lines of FULL vs RAW over all timed episodes (`ratios`: per episode, sorted);
+// returns whether the ratio is within the budget.
+bool PrintFullVsRaw(const Pair& total, int n, int j_count, int episodes,
+                    const std::vector<double>& ratios) {
+  const double as = static_cast<double>(total.steps) * n;
+  const double ratio = total.full_s / total.raw_s;
+  std::printf("   FULL  World::Step        %9.0f agent-steps/s  (%.1f us/step, %lld steps)\n",
+              as / total.full_s, 1e6 * total.full_s / total.steps,
+              static_cast<long long>(total.steps));
+  std::printf("   RAW   Bullet reference   %9.0f agent-steps/s  (%.1f us/step)\n", as / total.raw_s,
+              1e6 * total.raw_s / total.steps);
+  std::printf("         of which forces + stepSimulation %.1f us/step, %d ray tests %.1f us/step\n",
+              1e6 * total.raw_phys_s / total.steps, n * j_count,
+              1e6 * total.raw_ray_s / total.steps);
+  std::printf(
+      "   exact ToF (world/tof.h, what FULL runs) on the RAW scene, not in RAW: %.1f us/step "
+      "for the same rays (%.1fx faster than rayTest)\n",
+      1e6 * total.exact_s / total.steps, total.raw_ray_s / total.exact_s);
+  std::printf(
+      "         readings more than 1e-3 from rayTest's: %lld of %lld (rayTest's hit nearer %lld, "
+      "farther %lld; only rayTest hits %lld, only exact %lld)\n",
+      static_cast<long long>(total.raw_nearer + total.raw_farther + total.raw_only +
+                             total.exact_only),
+      static_cast<long long>(total.rays), static_cast<long long>(total.raw_nearer),
+      static_cast<long long>(total.raw_farther), static_cast<long long>(total.raw_only),
+      static_cast<long long>(total.exact_only));
+  std::printf(
+      "   FULL's geodesic_seconds: %.1f us/step (%.1f%% of FULL; table1 uses geodesic "
+      "distance)\n",
+      1e6 * total.full_geo_s / total.steps, 100 * total.full_geo_s / total.full_s);
+  std::printf("   ctrl  ScriptedActions    %9.0f agent-steps/s  (%.1f us/step, not in FULL)\n",
+              as / total.ctrl_s, 1e6 * total.ctrl_s / total.steps);
+  std::printf("   reset World::Reset       %.2f ms each (not in FULL)\n",
+              1e3 * total.reset_s / episodes);
+  std::printf("   ray hit fraction: full %.3f, raw %.3f (the scenes' ray work should be alike)\n",
+              double(total.full_hits) / total.rays, double(total.raw_hits) / total.rays);
+  std::printf(
+      "   ratio full_time/raw_time = %.2f  (per episode: min %.2f, median %.2f, max %.2f)\n", ratio,
+      ratios.front(), ratios[ratios.size() / 2], ratios.back());
+  const bool pass = ratio <= kFullBudget;
+  std::printf("   budget: full step <= %.1fx raw: %.2fx %s\n", kFullBudget, ratio,
+              pass ? "PASS" : "OVER");
+  return pass;
+}
 
 bool RunFullVsRaw(const Options& o) {
   const swarm::Scenario scenario = Load(o, "table1_arena100.pbtxt");
@@ -398,54 +467,10 @@ bool RunFullVsRaw(const Options& o) {
         p.full_s / p.raw_s, double(p.full_hits) / p.rays, double(p.raw_hits) / p.rays,
         static_cast<long long>(p.respawns), p.drift);
     ratios.push_back(p.full_s / p.raw_s);
-    total.full_s += p.full_s, total.ctrl_s += p.ctrl_s, total.reset_s += p.reset_s;
-    total.full_geo_s += p.full_geo_s, total.raw_phys_s += p.raw_phys_s;
-    total.raw_ray_s += p.raw_ray_s, total.exact_s += p.exact_s;
-    total.raw_nearer += p.raw_nearer, total.raw_farther += p.raw_farther;
-    total.raw_only += p.raw_only, total.exact_only += p.exact_only;
-    total.raw_s += p.raw_s, total.steps += p.steps, total.rays += p.rays;
-    total.full_hits += p.full_hits, total.raw_hits += p.raw_hits, total.respawns += p.respawns;
+    total += p;
   }
-  const double as = static_cast<double>(total.steps) * n;
-  const double ratio = total.full_s / total.raw_s;
   std::sort(ratios.begin(), ratios.end());
-  std::printf("   FULL  World::Step        %9.0f agent-steps/s  (%.1f us/step, %lld steps)\n",
-              as / total.full_s, 1e6 * total.full_s / total.steps,
-              static_cast<long long>(total.steps));
-  std::printf("   RAW   Bullet reference   %9.0f agent-steps/s  (%.1f us/step)\n", as / total.raw_s,
-              1e6 * total.raw_s / total.steps);
-  std::printf("         of which forces + stepSimulation %.1f us/step, %d ray tests %.1f us/step\n",
-              1e6 * total.raw_phys_s / total.steps, n * j_count,
-              1e6 * total.raw_ray_s / total.steps);
-  std::printf(
-      "   exact ToF (world/tof.h, what FULL runs) on the RAW scene, not in RAW: %.1f us/step "
-      "for the same rays (%.1fx faster than rayTest)\n",
-      1e6 * total.exact_s / total.steps, total.raw_ray_s / total.exact_s);
-  std::printf(
-      "         readings more than 1e-3 from rayTest's: %lld of %lld (rayTest's hit nearer %lld, "
-      "farther %lld; only rayTest hits %lld, only exact %lld)\n",
-      static_cast<long long>(total.raw_nearer + total.raw_farther + total.raw_only +
-                             total.exact_only),
-      static_cast<long long>(total.rays), static_cast<long long>(total.raw_nearer),
-      static_cast<long long>(total.raw_farther), static_cast<long long>(total.raw_only),
-      static_cast<long long>(total.exact_only));
-  std::printf(
-      "   FULL's geodesic_seconds: %.1f us/step (%.1f%% of FULL; table1 uses geodesic "
-      "distance)\n",
-      1e6 * total.full_geo_s / total.steps, 100 * total.full_geo_s / total.full_s);
-  std::printf("   ctrl  ScriptedActions    %9.0f agent-steps/s  (%.1f us/step, not in FULL)\n",
-              as / total.ctrl_s, 1e6 * total.ctrl_s / total.steps);
-  std::printf("   reset World::Reset       %.2f ms each (not in FULL)\n",
-              1e3 * total.reset_s / o.episodes);
-  std::printf("   ray hit fraction: full %.3f, raw %.3f (the scenes' ray work should be alike)\n",
-              double(total.full_hits) / total.rays, double(total.raw_hits) / total.rays);
-  std::printf(
-      "   ratio full_time/raw_time = %.2f  (per episode: min %.2f, median %.2f, max %.2f)\n", ratio,
-      ratios.front(), ratios[ratios.size() / 2], ratios.back());
-  const bool pass = ratio <= kFullBudget;
-  std::printf("   budget: full step <= %.1fx raw: %.2fx %s\n", kFullBudget, ratio,
-              pass ? "PASS" : "OVER");
-  return pass;
+  return PrintFullVsRaw(total, n, j_count, o.episodes, ratios);
 }
 
 // ---------------------------------------------------------------------------------------
