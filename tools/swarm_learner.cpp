@@ -109,7 +109,8 @@ Options Parse(int argc, char** argv) {
 
 swarm::LearnerResult TrainWithThreads(const Options& opt, const swarm::TrainConfig& config,
                                       const swarm::Scenario& scenario) {
-  swarm::LocalActors actors(scenario, config, opt.local_actors);
+  const swarm::Scenario trained = swarm::TrainingScenario(scenario);
+  swarm::LocalActors actors(trained, config, opt.local_actors);
   swarm::LearnerOptions run = opt.learner;
   run.obs_size = actors.obs_size(), run.act_size = actors.act_size();
   run.sync_actors = actors.count();
@@ -125,7 +126,7 @@ swarm::LearnerResult TrainOverDds(const Options& opt, const swarm::TrainConfig& 
   spec.run_id = opt.run;
   spec.learner = std::random_device{}() * 0x100000000ULL + std::random_device{}();
   spec.obs_size = swarm::ObservationSize(scenario);
-  spec.scenario = scenario;
+  spec.scenario = swarm::TrainingScenario(scenario);  // what the actors' worlds fly
   spec.config = config;
   swarm::log::Init("swarm_learner", spec.learner, spdlog::default_logger()->level());
   auto channel = std::make_unique<swarm::DdsLearnerChannel>(spec, opt.domain);

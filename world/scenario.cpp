@@ -70,6 +70,7 @@ void CheckAgents(const Checker& c, const Agents& a, float arena) {
   c.Positive("agents.velocity_time_constant", a.velocity_time_constant());
   c.NonNegative("agents.integral_time", a.integral_time());
   if (a.has_spawn_box()) c.CheckSpawnBox("agents.spawn_box", a.spawn_box(), arena);
+  if (a.has_respawn_box()) c.CheckSpawnBox("agents.respawn_box", a.respawn_box(), arena);
 }
 
 void CheckSensing(const Checker& c, const Sensing& sen) {
@@ -233,6 +234,20 @@ void CheckFreeSpace(const Checker& c, const Scenario& s) {
                                Checker::Str(free_volume));
 }
 
+// The scenario as trained must itself be valid and observe what the scenario observes.
+void CheckTraining(const Checker& c, const Scenario& s) {
+  if (s.training().has_training()) c.Fail("training.training", "a training overlay holds no other");
+  const Scenario t = TrainingScenario(s);
+  try {
+    ValidateScenario(t, nullptr);
+  } catch (const ConfigError& e) {
+    c.Fail("training", std::string("the scenario as trained is not valid: ") + e.what());
+  }
+  if (ObservationSize(t) != ObservationSize(s))
+    c.Fail("training", "changes the observation from " + std::to_string(ObservationSize(s)) +
+                           " to " + std::to_string(ObservationSize(t)) + " floats per agent");
+}
+
 }  // namespace
 
 float EffectiveVoxelSize(const Scenario& s) {
@@ -261,7 +276,17 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   CheckVoxels(c, s);
   CheckIslands(c, s.islands(), s.agents().count());
   c.NonNegative("rewards.multi_swarm_weight", s.rewards().multi_swarm_weight());
+  c.InRange("rewards.safety_range", s.rewards().safety_range(), 0, s.sensing().sensor_range());
   CheckFreeSpace(c, s);
+  if (s.has_training()) CheckTraining(c, s);
+}
+
+Scenario TrainingScenario(const Scenario& s) {
+  Scenario t = s;
+  t.clear_training();
+  t.MergeFrom(s.training());
+  t.clear_training();
+  return t;
 }
 
 }  // namespace swarm

@@ -18,6 +18,10 @@ Scenario LoadScenario(const std::string& path);
 // Checks ranges and geometry. `file` (may be null) supplies line numbers for messages.
 void ValidateScenario(const Scenario& scenario, const TextProtoFile* file);
 
+// The scenario the actors train on: `scenario` with its `training` fields merged in (and
+// no `training` of its own).
+Scenario TrainingScenario(const Scenario& scenario);
+
 // Voxel edge actually used: voxel_size, or arena_size / 50 when it is 0.
 float EffectiveVoxelSize(const Scenario& scenario);
 

@@ -59,11 +59,12 @@ inline float NavigationReward(float b, const RewardParams& p) {
 float OrganisationReward(std::span<const Vec3f> positions, int self, const RewardParams& p,
                          const Vec3f* target = nullptr);
 
-// Eq. 7: safety reward from the J ToF readings.
+// Eq. 7: safety reward from the sum of the J ToF readings of obstacles.
+inline float SafetyRewardOfSum(float sum) { return 1.0f - PaperSigmoid(sum); }
 inline float SafetyReward(std::span<const float> tof) {
   float sum = 0;
   for (float t : tof) sum += t;
-  return 1.0f - PaperSigmoid(sum);
+  return SafetyRewardOfSum(sum);
 }
 
 // Eq. 9: mean over swarms of each swarm's mean RS. `swarm_of[a]` is agent a's swarm in

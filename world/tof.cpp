@@ -138,25 +138,28 @@ float RayShapeDistance(const ShapeGeom& g, const Vec3f& origin, const Vec3f& dir
 }
 
 TofSensors::TofSensors(std::span<const Vec3f> directions, float range)
-    : dirs_(directions.begin(), directions.end()), best_(directions.size()), range_(range) {
+    : dirs_(directions.begin(), directions.end()),
+      best_(directions.size()),
+      range_(range),
+      safety_range_(range) {
   for (const Vec3f& d : dirs_) inv_.push_back(Inverse(d));
 }
 
-void TofSensors::Read(btBroadphaseInterface& broadphase, int obstacle_group,
-                      std::span<const ShapeGeom> obstacles, const Vec3f& origin,
-                      std::span<float> out) {
+float TofSensors::Read(btBroadphaseInterface& broadphase, int obstacle_group,
+                       std::span<const ShapeGeom> obstacles, const Vec3f& origin,
+                       std::span<float> out) {
   candidates_.clear();
-  if (dirs_.empty()) return;
+  if (dirs_.empty()) return 0;
   if (candidates_.capacity() < obstacles.size()) candidates_.reserve(obstacles.size());
   CandidateGather gather(obstacle_group, obstacles, origin, range_, &candidates_);
   const btVector3 lo(origin.x - range_, origin.y - range_, origin.z - range_);
   const btVector3 hi(origin.x + range_, origin.y + range_, origin.z + range_);
   broadphase.aabbTest(lo, hi, gather);
-  ReadAmong(obstacles, candidates_, origin, out);
+  return ReadAmong(obstacles, candidates_, origin, out);
 }
 
-void TofSensors::ReadAmong(std::span<const ShapeGeom> obstacles, std::span<const int> candidates,
-                           const Vec3f& origin, std::span<float> out) {
+float TofSensors::ReadAmong(std::span<const ShapeGeom> obstacles, std::span<const int> candidates,
+                            const Vec3f& origin, std::span<float> out) {
   const int count = static_cast<int>(dirs_.size());
   std::fill(best_.begin(), best_.end(), range_);
   auto keep = [this](int j, float t) {
@@ -178,7 +181,22 @@ void TofSensors::ReadAmong(std::span<const ShapeGeom> obstacles, std::span<const
         break;
     }
   }
+  float obstacles_sum = 0;
+  for (int j = 0; j < count; ++j) obstacles_sum += TofReading(best_[j], safety_range_);
+  if (arena_ > 0) {
+    // From inside the cube, each ray leaves it through the nearest of the planes ahead.
+    for (int j = 0; j < count; ++j) {
+      float t = range_;
+      for (int k = 0; k < 3; ++k) {
+        const float d = dirs_[j][k];
+        if (d > 0) t = std::min(t, (arena_ - origin[k]) * inv_[j][k]);
+        if (d < 0) t = std::min(t, -origin[k] * inv_[j][k]);
+      }
+      keep(j, std::max(t, 0.0f));
+    }
+  }
   for (int j = 0; j < count; ++j) out[j] = TofReading(best_[j], range_);  // Eq. 3
+  return obstacles_sum;
 }
 
 }  // namespace swarm

@@ -4,6 +4,7 @@
 // Bullet stays in tof.cpp: the header only names its broadphase interface.
 #pragma once
 
+#include <algorithm>
 #include <span>
 #include <vector>
 
@@ -31,12 +32,21 @@ class TofSensors {
   // the obstacles' current shapes (Bullet's do after addRigidBody and after each
   // stepSimulation, kinematic bodies included). Allocation-free once the candidate buffer has
   // grown to obstacles.size().
-  void Read(btBroadphaseInterface& broadphase, int obstacle_group,
-            std::span<const ShapeGeom> obstacles, const Vec3f& origin, std::span<float> out);
+  // Returns Eq. 7's sum of the obstacles' readings (the arena's walls left out), each as
+  // Eq. 3 would read it with the range `safety_range` (SetSafetyRange; D_sen by default).
+  float Read(btBroadphaseInterface& broadphase, int obstacle_group,
+             std::span<const ShapeGeom> obstacles, const Vec3f& origin, std::span<float> out);
 
   // The same readings among the given obstacle indices (no broadphase).
-  void ReadAmong(std::span<const ShapeGeom> obstacles, std::span<const int> candidates,
-                 const Vec3f& origin, std::span<float> out);
+  float ReadAmong(std::span<const ShapeGeom> obstacles, std::span<const int> candidates,
+                  const Vec3f& origin, std::span<float> out);
+
+  // Also sense the inside of the arena's walls, the cube [0, edge]^3 (the paper's "outer
+  // boundary", Fig. 4); edge <= 0 (the default) senses obstacles only.
+  void SenseArena(float edge) { arena_ = edge; }
+
+  // The range of the readings that Read sums for R_s, at most D_sen (rewards.safety_range).
+  void SetSafetyRange(float range) { safety_range_ = std::min(range, range_); }
 
   // Obstacles the last Read kept after the broadphase query (within range of the origin).
   std::span<const int> candidates() const { return candidates_; }
@@ -49,6 +59,8 @@ class TofSensors {
   std::vector<float> best_;  // nearest hit so far per ray
   std::vector<int> candidates_;
   float range_;
+  float arena_ = 0;
+  float safety_range_;
 };
 
 }  // namespace swarm

@@ -64,6 +64,9 @@ World::World(const Scenario& scenario, uint64_t seed)
       scratch_(model_),
       bullet_(std::make_unique<Bullet>()),
       tof_sensors_(model_.tof_directions, model_.sensor_range) {
+  if (scenario.sensing().tof_sees_arena()) tof_sensors_.SenseArena(model_.arena);
+  if (scenario.rewards().safety_range() > 0)
+    tof_sensors_.SetSafetyRange(scenario.rewards().safety_range());
   const int n = model_.num_agents;
   btDiscreteDynamicsWorld& w = bullet_->world;
   w.setGravity({0, 0, -scenario.physics().gravity()});
@@ -555,9 +558,10 @@ void World::SenseAll() {
     state_.target_dist[a] = DistanceToTarget(p, state_.agent_target[a], &state_.target_dir[a]);
     // Eq. 3: one broadphase query per agent, exact ray-shape distances to the obstacles'
     // current shapes (Bullet's broadphase AABBs are current after stepSimulation and Reset).
-    tof_sensors_.Read(bullet_->broadphase, kObstacleGroup, state_.obstacle_geom, p,
-                      std::span<float>(state_.tof)
-                          .subspan(static_cast<size_t>(a) * model_.tof_count, model_.tof_count));
+    state_.obstacle_tof_sum[a] = tof_sensors_.Read(
+        bullet_->broadphase, kObstacleGroup, state_.obstacle_geom, p,
+        std::span<float>(state_.tof)
+            .subspan(static_cast<size_t>(a) * model_.tof_count, model_.tof_count));
   }
   // Communication graph components (union-find over pairs within D_c).
   for (int a = 0; a < n; ++a) state_.component[a] = a;
@@ -590,9 +594,8 @@ void World::ComputeRewards() {
     state_.terms.organisation[a] = OrganisationReward(
         state_.agent_pos, a, rp,
         w.target_safe_distance() ? &state_.target_pos[state_.agent_target[a]] : nullptr);
-    state_.terms.safety[a] =
-        SafetyReward(std::span<const float>(state_.tof)
-                         .subspan(static_cast<size_t>(a) * model_.tof_count, model_.tof_count));
+    // The arena's walls are seen but not paid for here: leaving costs out_of_arena_penalty.
+    state_.terms.safety[a] = SafetyRewardOfSum(state_.obstacle_tof_sum[a]);
     state_.terms.swarm[a] = w.navigation_weight() * state_.terms.navigation[a] +
                             w.organisation_weight() * state_.terms.organisation[a] +
                             w.safety_weight() * state_.terms.safety[a];
@@ -639,8 +642,8 @@ void World::DetectEvents() {
 }
 
 void World::Respawn(int agent) {
-  SetAgentPosition(agent, RandomFreePosition(model_.spawn_lo, model_.spawn_hi, model_.radius + 0.1f,
-                                             true, agent));
+  SetAgentPosition(agent, RandomFreePosition(model_.respawn_lo, model_.respawn_hi,
+                                             model_.radius + 0.1f, true, agent));
 }
 
 void World::ApplyForces(std::span<const float> actions) {

@@ -51,6 +51,11 @@ WorldModel::WorldModel(const Scenario& s)
     spawn_lo = ToVec(s.agents().spawn_box().min());
     spawn_hi = ToVec(s.agents().spawn_box().max());
   }
+  respawn_lo = spawn_lo, respawn_hi = spawn_hi;
+  if (s.agents().has_respawn_box()) {
+    respawn_lo = ToVec(s.agents().respawn_box().min());
+    respawn_hi = ToVec(s.agents().respawn_box().max());
+  }
   if (s.targets().has_spawn_box()) {
     target_lo = ToVec(s.targets().spawn_box().min());
     target_hi = ToVec(s.targets().spawn_box().max());

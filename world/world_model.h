@@ -53,7 +53,8 @@ struct WorldModel {
   float ds = 0;                       // D_s, safe distance
   float dc = 0;                       // D_c, communication radius
   float sensor_range = 0;             // D_sen
-  Vec3f spawn_lo, spawn_hi;           // where agents (re)spawn: agents.spawn_box or the arena
+  Vec3f spawn_lo, spawn_hi;           // where agents spawn: agents.spawn_box or the arena
+  Vec3f respawn_lo, respawn_hi;       // where they respawn: agents.respawn_box or the above
   Vec3f target_lo, target_hi;         // where random targets go: targets.spawn_box or the arena
   std::vector<Vec3f> tof_directions;  // J unit rays (TofDirections)
   float voxel = 0;                    // edge of the navigation grid's voxels (EffectiveVoxelSize)

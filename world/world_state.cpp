@@ -19,6 +19,7 @@ WorldState::WorldState(const WorldModel& model, uint64_t seed)
       target_dist(model.num_agents),
       target_dir(model.num_agents),
       tof(static_cast<size_t>(model.num_agents) * model.tof_count),
+      obstacle_tof_sum(model.num_agents),
       agent_target(model.num_agents, 0),
       agent_cluster(model.num_agents, 0),
       target_cluster(model.num_targets, 0),

@@ -82,6 +82,7 @@ struct WorldState {
   std::vector<float> target_dist;
   std::vector<Vec3f> target_dir;
   std::vector<float> tof;
+  std::vector<float> obstacle_tof_sum;  // per agent: Eq. 7's sum, the arena's walls left out
 
   // Island modelling: target and cluster of each agent, cluster of each target, and the
   // clusters the current assignment was made for (-1 before the first).

@@ -8,6 +8,7 @@
 
 #include "actor/local_actors.h"
 #include "learner/loop.h"
+#include "world/scenario.h"
 
 namespace swarm::testing {
 
@@ -21,7 +22,8 @@ struct LocalRun {
 inline LearnerResult TrainLocal(const TrainConfig& config, const Scenario& scenario,
                                 const LocalRun& o) {
   spdlog::set_level(spdlog::level::warn);  // no progress lines in test logs
-  LocalActors actors(scenario, config, o.actors, o.make_env);
+  const Scenario trained = TrainingScenario(scenario);
+  LocalActors actors(trained, config, o.actors, o.make_env);
   LearnerOptions run;
   run.obs_size = actors.obs_size(), run.act_size = actors.act_size();
   run.steps = o.steps;

@@ -106,6 +106,16 @@ const BadFile kBadFiles[] = {
      "  placed { position { x: 10 y: 11 z: 10 } }\n"  // line 5
      "}\n",
      5, "targets.placed[0].position", "inside obstacles[0]"},
+    {"training_observes_other.pbtxt",
+     "arena_size: 20\n"
+     "training {\n"
+     "  sensing { histogram_bins: 4 }\n"
+     "}\n",
+     2, "training", "changes the observation from 121 to 37 floats per agent"},
+    {"training_invalid.pbtxt",
+     "arena_size: 20\n"
+     "training { agents { spawn_box { min { x: 5 } max { x: 30 } } } }\n",
+     2, "training", "agents.spawn_box.max.x"},
     {"comm_radius.pbtxt",
      "arena_size: 20\n"
      "sensing {\n"
@@ -180,6 +190,33 @@ TEST(ValidateScenarioTest, WithoutFileNamesFieldAndReason) {
   placed.mutable_targets()->add_placed();
   placed.mutable_targets()->add_placed();
   EXPECT_THROW(ValidateScenario(placed, nullptr), ConfigError);
+}
+
+// The training overlay replaces the fields it gives (repeated ones are appended) and leaves
+// no overlay behind; the scenario itself is untouched.
+TEST(TrainingScenarioTest, MergesTheOverlay) {
+  Scenario s;
+  s.set_arena_size(50);
+  Box* box = s.mutable_agents()->mutable_spawn_box();
+  box->mutable_min()->set_x(3), box->mutable_max()->set_x(12);
+  box->mutable_max()->set_y(45), box->mutable_max()->set_z(45);
+  s.add_obstacles()->mutable_size()->set_x(1);
+  Scenario& t = *s.mutable_training();
+  t.mutable_agents()->mutable_spawn_box()->mutable_min()->set_x(0);
+  t.mutable_agents()->mutable_spawn_box()->mutable_max()->set_x(50);
+  t.add_obstacles()->mutable_size()->set_x(2);
+  const Scenario trained = TrainingScenario(s);
+  EXPECT_FALSE(trained.has_training());
+  EXPECT_EQ(trained.agents().spawn_box().min().x(), 0);
+  EXPECT_EQ(trained.agents().spawn_box().max().x(), 50);
+  EXPECT_EQ(trained.agents().spawn_box().max().y(), 45);  // not in the overlay: kept
+  ASSERT_EQ(trained.obstacles_size(), 2);
+  EXPECT_EQ(trained.obstacles(1).size().x(), 2);
+  EXPECT_EQ(s.agents().spawn_box().min().x(), 3);
+  // No overlay: the scenario as it is.
+  Scenario plain = s;
+  plain.clear_training();
+  EXPECT_EQ(TrainingScenario(plain).SerializeAsString(), plain.SerializeAsString());
 }
 
 // Runs a shell command, returns its exit status and its stdout and stderr together.

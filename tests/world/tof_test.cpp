@@ -242,6 +242,36 @@ TEST(TofSensorsTest, NearestOfSeveralWithinRange) {
   for (float r : out) EXPECT_EQ(r, 1);
 }
 
+// The arena's walls end the rays that reach them; the returned sum (R_s's, Eq. 7) counts the
+// obstacles only, each read against the safety range.
+TEST(TofSensorsTest, ArenaWallsAreSeenAndTheSumCountsObstaclesWithinTheSafetyRange) {
+  const std::vector<Vec3f> dirs = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
+  TofSensors tof(dirs, kRange);
+  const std::vector<ShapeGeom> shapes = {Sphere({13, 10, 10}, 2)};  // +x: surface at 12
+  std::vector<float> out(dirs.size(), -1);
+  // Without walls: only the sphere, 2 away.
+  EXPECT_FLOAT_EQ(tof.ReadAmong(shapes, All(1), {10, 10, 10}, out), TofReading(2, kRange));
+  EXPECT_EQ(out[1], 0);
+  // In a 14-unit arena: -x meets the wall x = 0 at 10 (out of range: 0), +y the wall y = 14 at
+  // 4, -y y = 0 at 10 (0); +x still the sphere, nearer than the wall x = 14.
+  tof.SenseArena(14);
+  EXPECT_FLOAT_EQ(tof.ReadAmong(shapes, All(1), {10, 10, 10}, out), TofReading(2, kRange));
+  EXPECT_FLOAT_EQ(out[0], TofReading(2, kRange));
+  EXPECT_EQ(out[1], 0);
+  EXPECT_FLOAT_EQ(out[2], TofReading(4, kRange));
+  EXPECT_EQ(out[3], 0);
+  // With no obstacle the walls are read and the sum is 0.
+  EXPECT_EQ(tof.ReadAmong(shapes, {}, {10, 10, 10}, out), 0);
+  EXPECT_FLOAT_EQ(out[0], TofReading(4, kRange));
+  // A safety range of 3 reads the sphere 2 away as 1 - 2/3 for the sum; the readings keep
+  // the sensing range. One of 1.5 does not count it.
+  tof.SetSafetyRange(3);
+  EXPECT_FLOAT_EQ(tof.ReadAmong(shapes, All(1), {10, 10, 10}, out), TofReading(2, 3));
+  EXPECT_FLOAT_EQ(out[0], TofReading(2, kRange));
+  tof.SetSafetyRange(1.5f);
+  EXPECT_EQ(tof.ReadAmong(shapes, All(1), {10, 10, 10}, out), 0);
+}
+
 // A Bullet collision world holding `shapes` as world.cpp builds them (btBoxShape,
 // btSphereShape, btCylinderShapeZ), user index 2 the shape's index.
 class BulletScene {
@@ -392,6 +422,7 @@ Scenario SmallScenario(int agents) {
   Set(s.mutable_targets()->add_placed()->mutable_position(), {2, 2, 2});
   s.mutable_sensing()->set_tof_sensors(64);
   s.mutable_sensing()->set_sensor_range(kRange);
+  s.mutable_sensing()->set_tof_sees_arena(false);  // the references know obstacles only
   return s;
 }
 
@@ -513,7 +544,8 @@ float ClosestApproach(const ShapeGeom& g, const Vec3f& o, const Vec3f& d, float 
 // farther), a hit too early on an obstacle the ray meets at a shallow angle, or no hit where
 // the ray clips an obstacle.
 TEST(TofWorldTest, BulletRayTestDisagreesOnlyOnGrazingRays) {
-  const Scenario s = LoadScenario(SWARM_SOURCE_DIR "/scenarios/table1_arena100.pbtxt");
+  Scenario s = LoadScenario(SWARM_SOURCE_DIR "/scenarios/table1_arena100.pbtxt");
+  s.mutable_sensing()->set_tof_sees_arena(false);  // obstacles only: Bullet knows no walls
   World w(s, 2);
   const int n = w.num_agents();
   const std::span<const Vec3f> dirs = w.tof_directions();

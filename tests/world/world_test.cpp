@@ -8,8 +8,10 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string>
 #include <vector>
 
+#include "tests/world/refusal.h"
 #include "world/metrics.h"
 #include "world/scenario.h"
 #include "world/scripted.h"
@@ -65,6 +67,7 @@ TEST(WorldTest, TofReadingsMatchAnalyticRayBoxHits) {
   Scenario s = BaseScenario(1, 20, {3, 3, 3});
   s.mutable_sensing()->set_tof_sensors(64);
   s.mutable_sensing()->set_sensor_range(7);
+  s.mutable_sensing()->set_tof_sees_arena(false);  // the box alone; the walls: the test below
   // Box x in [12, 14], y in [8.5, 12.5], z in [8, 11].
   AddBox(&s, {13, 10.5f, 9.5f}, {2, 4, 3});
   ValidateScenario(s, nullptr);
@@ -145,10 +148,51 @@ TEST(WorldTest, RewardTermsOfHandPlacedAgents) {
   EXPECT_FLOAT_EQ(r.navigation[2], 9.0f / 11.0f);
 }
 
+// The rays see the arena's walls (the paper's outer boundary) as they see obstacles, but R_s
+// (Eq. 7) pays only for the obstacles: leaving the arena has its own penalty.
+TEST(WorldTest, TofSeesTheArenaWallsWhichSafetyDoesNotCount) {
+  Scenario s = BaseScenario(1, 20, {10, 10, 10});
+  s.mutable_sensing()->set_sensor_range(7);
+  s.mutable_sensing()->set_tof_sensors(64);
+  AddBox(&s, {13, 10.5f, 9.5f}, {2, 4, 3});  // x in [12, 14]
+  ValidateScenario(s, nullptr);
+  const std::vector<Vec3f> dirs = TofDirections(64);
+  World w(s, 1);
+  // 2 from the wall x = 0, far from the box: each ray reads the plane it leaves through.
+  const Vec3f p{2, 10, 10};
+  w.SetAgentPosition(0, p);
+  w.Sense();
+  int hits = 0;
+  for (int j = 0; j < 64; ++j) {
+    float t = 7;
+    for (int k = 0; k < 3; ++k) {
+      if (dirs[j][k] > 0) t = std::min(t, (20 - p[k]) / dirs[j][k]);
+      if (dirs[j][k] < 0) t = std::min(t, -p[k] / dirs[j][k]);
+    }
+    EXPECT_NEAR(w.tof()[j], TofReading(t, 7), 1e-5f) << "sensor " << j;
+    hits += t < 7;
+  }
+  EXPECT_GE(hits, 10);
+  EXPECT_EQ(w.reward_terms().safety[0], 1.0f);  // no obstacle in range
+  // Beside the box: its readings, and only its, make Eq. 7.
+  w.SetAgentPosition(0, {10, 10, 10});
+  w.Sense();
+  Scenario blind = s;
+  blind.mutable_sensing()->set_tof_sees_arena(false);
+  World b(blind, 1);
+  b.SetAgentPosition(0, {10, 10, 10});
+  b.Sense();
+  EXPECT_FLOAT_EQ(w.reward_terms().safety[0], SafetyReward(b.tof().subspan(0, 64)));
+  EXPECT_LT(w.reward_terms().safety[0], 1.0f);
+  // A wall 7 or more away is not seen: from the middle of the arena, only the box.
+  for (int j = 0; j < 64; ++j) EXPECT_EQ(w.tof()[j], b.tof()[j]) << "sensor " << j;
+}
+
 // (b) Behind a wall the navigation term uses the geodesic distance, and safety the ToF.
 TEST(WorldTest, RewardTermsUseGeodesicDistanceAndTof) {
   Scenario s = BaseScenario(2, 20, {15, 5, 10});
   s.set_voxel_size(0.5f);
+  s.mutable_sensing()->set_tof_sees_arena(false);  // the wall's readings alone
   // Wall x in [9.5, 10.5], y in [0, 16], full height; open above y = 16.
   AddBox(&s, {10, 8, 10}, {1, 16, 20});
   ValidateScenario(s, nullptr);
@@ -280,6 +324,30 @@ TEST(WorldTest, OutOfArenaPenaltyAndRespawn) {
   w.Step(actions, obs, rewards);
   EXPECT_EQ(w.events().exits, 0);
   EXPECT_EQ(w.reward_terms().penalty[0], 0.0f);
+}
+
+// With agents.respawn_box, a respawn lands there, not in the spawn box (here the arena).
+TEST(WorldTest, RespawnsLandInTheRespawnBox) {
+  Scenario s = BaseScenario(1, 20, {10, 10, 10});
+  Box* box = s.mutable_agents()->mutable_respawn_box();
+  Set(box->mutable_min(), 2, 3, 4);
+  Set(box->mutable_max(), 5, 6, 7);
+  ValidateScenario(s, nullptr);
+  World w(s, 1);
+  std::vector<float> actions(3, 0.0f), obs(w.obs_size()), rewards(1);
+  for (int i = 0; i < 20; ++i) {
+    w.SetAgentPosition(0, {10, 10, 21});
+    w.Step(actions, obs, rewards);
+    ASSERT_EQ(w.events().exits, 1);
+    const Vec3f p = w.agent_positions()[0];
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GE(p[k], 2.0f + k);
+      EXPECT_LE(p[k], 5.0f + k);
+    }
+  }
+  s.mutable_agents()->mutable_respawn_box()->mutable_max()->set_y(1);  // below min.y
+  EXPECT_NE(testing::Refusal(s).find("agents.respawn_box.max.y"), std::string::npos)
+      << testing::Refusal(s);
 }
 
 // (d) An agent driven into an obstacle pays the collision penalty and is respawned.
