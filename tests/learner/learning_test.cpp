@@ -75,6 +75,8 @@ LearnerResult Train(const std::string& config_file, int64_t steps) {
 // agent-steps PPO 287.1 and TPPO 303.1 (asynchronous runs: PPO 296-300, TPPO 284-286).
 // The bar is random + 25, about 10%.
 constexpr double kMargin = 25.0;
+// Agent-steps of the detour test (learn_detour, docs/results.md).
+constexpr int64_t kDetourSteps = 6000000;
 // The cue-recall task: agent-steps, and the bars (see TrainCue).
 constexpr int64_t kCueSteps = 400000;
 constexpr double kCueFeedForwardBar = 2.0, kCueLstmBar = 13.0;
@@ -97,34 +99,34 @@ TEST(Learning, PpoBeatsRandom) { ExpectBeatsRandom("PPO", "ppo.pbtxt"); }
 
 TEST(Learning, TppoBeatsRandom) { ExpectBeatsRandom("TPPO", "tppo.pbtxt"); }
 
-// The default of ./swarm train, configs/ppo_fast.pbtxt, on exp1a_formation: after 2M
-// agent-steps the swarm surrounds its target (at least 0.8 of it in [D_s, D_c], as
-// EpisodeMetrics' first_surround_step counts a surrounding swarm) on unseen seeds, with the
-// deterministic actions swarm_sim --policy uses. Measured (docs/results.md, "Short runs"):
-// 0.97-1.00 asynchronously; this synchronous run in the test's output.
-TEST(Learning, PpoFastSurroundsOnExp1aIn2MSteps) {
-  const std::string src = SWARM_SOURCE_DIR;
-  const Scenario s = LoadScenario(src + "/scenarios/exp1a_formation.pbtxt");
-  TrainConfig c = LoadTrainConfig(src + "/configs/ppo_fast.pbtxt");
+// Trains `config` (synchronous, 2 actor threads) on the scenario file for `steps`
+// agent-steps, then flies the last checkpoint on the evaluation `seeds` with the
+// deterministic actions swarm_sim --policy uses: one episode each.
+std::vector<EpisodeResult> TrainAndFly(const std::string& scenario_file, TrainConfig c,
+                                       int64_t steps, std::initializer_list<uint64_t> seeds) {
+  const Scenario s = LoadScenario(std::string(SWARM_SOURCE_DIR) + "/scenarios/" + scenario_file);
   c.set_synchronous(true);  // reproducible
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("swarm_learning_exp1a_" + std::to_string(getpid()));
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("swarm_learning_" + s.name() + "_" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
   testing::LocalRun o;
   o.actors = 2;
-  o.steps = 2000000;
+  o.steps = steps;
   o.run_dir = dir.string();
   const LearnerResult r = testing::TrainLocal(c, s, o);
-  ASSERT_TRUE(r.ok) << r.error;
+  std::vector<EpisodeResult> out;
+  EXPECT_TRUE(r.ok) << r.error;
+  if (!r.ok) return out;
   const CheckpointState st = ReadCheckpoint(r.checkpoint);
   std::filesystem::remove_all(dir);
   const std::shared_ptr<PolicySnapshot> snapshot = PolicyFromCheckpoint(st);
-  ASSERT_NE(snapshot, nullptr);
-  for (const uint64_t seed : {101, 102}) {
+  EXPECT_NE(snapshot, nullptr);
+  if (snapshot == nullptr) return out;
+  for (const uint64_t seed : seeds) {
     World w(s, seed);
     Rng rng(seed);
     GaussianPolicy policy(w.obs_size(), 3, c.network(), &rng);
-    ASSERT_TRUE(policy.Load(*snapshot));
+    EXPECT_TRUE(policy.Load(*snapshot));
     const int n = w.num_agents();
     std::vector<float> obs(static_cast<size_t>(n) * w.obs_size()), actions(3 * n), logp(n),
         rewards(n);
@@ -136,11 +138,39 @@ TEST(Learning, PpoFastSurroundsOnExp1aIn2MSteps) {
       done = w.Step(actions, obs, rewards);
       m.Record(w);
     }
-    const EpisodeResult e = m.Finish(w);
-    std::printf("exp1a seed %llu: surround %.2f, too close %.2f, too far %.2f, from step %d\n",
-                static_cast<unsigned long long>(seed), e.surround_fraction, e.too_close_fraction,
-                e.too_far_fraction, e.first_surround_step);
-    EXPECT_GE(e.surround_fraction, 0.8) << "seed " << seed;
+    out.push_back(m.Finish(w));
+    const EpisodeResult& e = out.back();
+    std::printf(
+        "%s seed %llu: surround %.2f, too close %.2f, too far %.2f, from step %d, obstacle "
+        "collisions per agent %.3f, exits %d\n",
+        s.name().c_str(), static_cast<unsigned long long>(seed), e.surround_fraction,
+        e.too_close_fraction, e.too_far_fraction, e.first_surround_step,
+        e.obstacle_collisions_per_agent, static_cast<int>(e.exits));
+  }
+  return out;
+}
+
+// configs/ppo_fast.pbtxt on exp1a_formation with its observations normalised: after 2M
+// agent-steps the swarm surrounds its target (at least 0.8 of it in [D_s, D_c], as
+// EpisodeMetrics' first_surround_step counts a surrounding swarm) on unseen seeds.
+// Measured (docs/results.md, "Short runs"): 0.97-1.00 asynchronously; this synchronous run
+// in the test's output. (Raw observations, ppo_fast's default, need about 5M here.)
+TEST(Learning, PpoFastSurroundsOnExp1aIn2MSteps) {
+  TrainConfig c = LoadTrainConfig(std::string(SWARM_SOURCE_DIR) + "/configs/ppo_fast.pbtxt");
+  c.set_normalize_observations(true);
+  for (const EpisodeResult& e : TrainAndFly("exp1a_formation.pbtxt", c, 2000000, {101, 102}))
+    EXPECT_GE(e.surround_fraction, 0.8);
+}
+
+// The default of ./swarm train on learn_detour: the swarm must go round the wall (geodesic
+// P), through the gap at its end, without touching it, and surround the target behind it on
+// unseen seeds. Measured in docs/results.md ("Learning tests (CI)"), with the deliberate
+// faults that make it fail.
+TEST(Learning, PpoFastGoesRoundTheWallOnLearnDetour) {
+  const TrainConfig c = LoadTrainConfig(std::string(SWARM_SOURCE_DIR) + "/configs/ppo_fast.pbtxt");
+  for (const EpisodeResult& e : TrainAndFly("learn_detour.pbtxt", c, kDetourSteps, {101, 102})) {
+    EXPECT_GE(e.surround_fraction, 0.8);
+    EXPECT_LE(e.obstacle_collisions_per_agent, 0.1);
   }
 }
 
