@@ -27,7 +27,7 @@ class Checker : public FieldChecker {
     for (const char* k : {"x", "y", "z"}) {
       const int i = k[0] - 'x';
       if (ToVec(box.min())[i] > ToVec(box.max())[i])
-        Fail(path + ".max." + k, std::string("must be >= spawn_box.min.") + k);
+        Fail(path + ".max." + k, "must be >= " + path + ".min." + k);
     }
   }
   void CheckMotion(const std::string& path, const Motion& m, float arena) const {
@@ -243,9 +243,15 @@ void CheckTraining(const Checker& c, const Scenario& s) {
   } catch (const ConfigError& e) {
     c.Fail("training", std::string("the scenario as trained is not valid: ") + e.what());
   }
-  if (ObservationSize(t) != ObservationSize(s))
-    c.Fail("training", "changes the observation from " + std::to_string(ObservationSize(s)) +
-                           " to " + std::to_string(ObservationSize(t)) + " floats per agent");
+  // ObservationLayout::blocks(), in order.
+  static const char* const kBlocks[] = {"direction", "distance", "hvc",
+                                        "tof",       "velocity", "neighbours"};
+  const auto want = ObservationLayout(s).blocks(), got = ObservationLayout(t).blocks();
+  for (size_t i = 0; i < want.size(); ++i)
+    if (want[i].width != got[i].width)
+      c.Fail("training", std::string("changes the observation's layout: the ") + kBlocks[i] +
+                             " block is " + std::to_string(want[i].width) + " floats wide, " +
+                             std::to_string(got[i].width) + " as trained");
 }
 
 }  // namespace

@@ -111,7 +111,12 @@ const BadFile kBadFiles[] = {
      "training {\n"
      "  sensing { histogram_bins: 4 }\n"
      "}\n",
-     2, "training", "changes the observation from 121 to 37 floats per agent"},
+     2, "training", "the hvc block is 96 floats wide, 12 as trained"},
+    {"training_moves_a_block.pbtxt",  // the same size, the ToF block where offsets were
+     "arena_size: 20\n"
+     "sensing { nearest_neighbours: 1 }\n"
+     "training { sensing { tof_sensors: 21 nearest_neighbours: 0 } }\n",
+     3, "training", "the tof block is 18 floats wide, 21 as trained"},
     {"training_invalid.pbtxt",
      "arena_size: 20\n"
      "training { agents { spawn_box { min { x: 5 } max { x: 30 } } } }\n",

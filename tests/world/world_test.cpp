@@ -174,18 +174,23 @@ TEST(WorldTest, TofSeesTheArenaWallsWhichSafetyDoesNotCount) {
   }
   EXPECT_GE(hits, 10);
   EXPECT_EQ(w.reward_terms().safety[0], 1.0f);  // no obstacle in range
-  // Beside the box: its readings, and only its, make Eq. 7.
-  w.SetAgentPosition(0, {10, 10, 10});
-  w.Sense();
+  // 5 above the floor z = 0 and 3.6 from the box: both are seen, only the box makes Eq. 7
+  // (as a world whose rays are blind to the walls reads it).
   Scenario blind = s;
   blind.mutable_sensing()->set_tof_sees_arena(false);
   World b(blind, 1);
-  b.SetAgentPosition(0, {10, 10, 10});
-  b.Sense();
+  for (World* x : {&w, &b}) {
+    x->SetAgentPosition(0, {10, 10, 5});
+    x->Sense();
+  }
+  int floor_hits = 0;
+  for (int j = 0; j < 64; ++j) {
+    EXPECT_GE(w.tof()[j], b.tof()[j]) << "sensor " << j;
+    floor_hits += w.tof()[j] > b.tof()[j];
+  }
+  EXPECT_GE(floor_hits, 5);
   EXPECT_FLOAT_EQ(w.reward_terms().safety[0], SafetyReward(b.tof().subspan(0, 64)));
   EXPECT_LT(w.reward_terms().safety[0], 1.0f);
-  // A wall 7 or more away is not seen: from the middle of the arena, only the box.
-  for (int j = 0; j < 64; ++j) EXPECT_EQ(w.tof()[j], b.tof()[j]) << "sensor " << j;
 }
 
 // (b) Behind a wall the navigation term uses the geodesic distance, and safety the ToF.
