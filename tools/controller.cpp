@@ -9,32 +9,6 @@
 #include "world/world_model.h"
 
 namespace swarm {
-namespace {
-
-// How one block of the observation reads in a message, for a scenario that gives it.
-struct BlockName {
-  const char* name;  // the block, as ObservationLayout names it
-  ObservationBlock ObservationLayout::*block;
-  const char* unit;               // what a count of it is
-  int (*count)(const Scenario&);  // how many of them the scenario gives
-};
-
-const BlockName kBlocks[] = {
-    {"direction", &ObservationLayout::direction, "target-direction components",
-     [](const Scenario&) { return 3; }},
-    {"distance", &ObservationLayout::distance, "target-distance codes",
-     [](const Scenario&) { return 1; }},
-    {"hvc", &ObservationLayout::hvc, "HVC bins per axis",
-     [](const Scenario& s) { return s.sensing().histogram_bins(); }},
-    {"tof", &ObservationLayout::tof, "ToF readings",
-     [](const Scenario& s) { return s.sensing().tof_sensors(); }},
-    {"velocity", &ObservationLayout::velocity, "velocity components",
-     [](const Scenario&) { return 3; }},
-    {"neighbours", &ObservationLayout::neighbours, "nearest-neighbour offsets",
-     [](const Scenario& s) { return s.sensing().nearest_neighbours(); }},
-};
-
-}  // namespace
 
 CheckpointPolicy ReadCheckpointPolicy(const std::string& path) {
   const CheckpointState st = ReadCheckpoint(path);
@@ -51,7 +25,7 @@ CheckpointPolicy ReadCheckpointPolicy(const std::string& path) {
 std::string ObservationMismatch(const CheckpointPolicy& policy, const Scenario& scenario) {
   const ObservationLayout want(policy.scenario), have(scenario);
   std::string out;
-  for (const BlockName& b : kBlocks) {
+  for (const ObservationBlockInfo& b : kObservationBlocks) {
     const int w = (want.*b.block).width, h = (have.*b.block).width;
     if (w == h) continue;
     out += (out.empty() ? "checkpoint " + policy.path + " expects " : "; expects ") +

@@ -243,15 +243,13 @@ void CheckTraining(const Checker& c, const Scenario& s) {
   } catch (const ConfigError& e) {
     c.Fail("training", std::string("the scenario as trained is not valid: ") + e.what());
   }
-  // ObservationLayout::blocks(), in order.
-  static const char* const kBlocks[] = {"direction", "distance", "hvc",
-                                        "tof",       "velocity", "neighbours"};
-  const auto want = ObservationLayout(s).blocks(), got = ObservationLayout(t).blocks();
-  for (size_t i = 0; i < want.size(); ++i)
-    if (want[i].width != got[i].width)
-      c.Fail("training", std::string("changes the observation's layout: the ") + kBlocks[i] +
-                             " block is " + std::to_string(want[i].width) + " floats wide, " +
-                             std::to_string(got[i].width) + " as trained");
+  const ObservationLayout want(s), got(t);
+  for (const ObservationBlockInfo& b : kObservationBlocks)
+    if ((want.*b.block).width != (got.*b.block).width)
+      c.Fail("training", std::string("changes the observation's layout: the ") + b.name +
+                             " block is " + std::to_string((want.*b.block).width) +
+                             " floats wide, " + std::to_string((got.*b.block).width) +
+                             " as trained");
 }
 
 }  // namespace

@@ -23,6 +23,21 @@ ObservationLayout::ObservationLayout(const Scenario& s) {
   size = offset;
 }
 
+const std::array<ObservationBlockInfo, 6> kObservationBlocks = {{
+    {"direction", &ObservationLayout::direction, "target-direction components",
+     [](const Scenario&) { return 3; }},
+    {"distance", &ObservationLayout::distance, "target-distance codes",
+     [](const Scenario&) { return 1; }},
+    {"hvc", &ObservationLayout::hvc, "HVC bins per axis",
+     [](const Scenario& s) { return s.sensing().histogram_bins(); }},
+    {"tof", &ObservationLayout::tof, "ToF readings",
+     [](const Scenario& s) { return s.sensing().tof_sensors(); }},
+    {"velocity", &ObservationLayout::velocity, "velocity components",
+     [](const Scenario&) { return 3; }},
+    {"neighbours", &ObservationLayout::neighbours, "nearest-neighbour offsets",
+     [](const Scenario& s) { return s.sensing().nearest_neighbours(); }},
+}};
+
 WorldModel::WorldModel(const Scenario& s)
     : scenario(s),
       num_agents(s.agents().count()),

@@ -38,6 +38,17 @@ struct ObservationLayout {
   }
 };
 
+// What each block of the observation is, for messages that compare layouts (swarm_eval's
+// refusal of a checkpoint, the training overlay's check): its name, the member of
+// ObservationLayout that holds it, what a count of it is and how many the scenario gives.
+struct ObservationBlockInfo {
+  const char* name;
+  ObservationBlock ObservationLayout::*block;
+  const char* unit;
+  int (*count)(const Scenario&);
+};
+extern const std::array<ObservationBlockInfo, 6> kObservationBlocks;
+
 struct WorldModel {
   explicit WorldModel(const Scenario& scenario);
 
