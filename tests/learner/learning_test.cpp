@@ -9,12 +9,11 @@
 #include <numeric>
 #include <vector>
 
-#include "common/policy.h"
-#include "learner/checkpoint.h"
+#include "common/rng.h"
 #include "learner/config.h"
-#include "learner/trainer.h"
 #include "tests/common/cue_env.h"
 #include "tests/learner/train_local.h"
+#include "tools/controller.h"
 #include "world/metrics.h"
 #include "world/scenario.h"
 #include "world/world.h"
@@ -100,8 +99,8 @@ TEST(Learning, PpoBeatsRandom) { ExpectBeatsRandom("PPO", "ppo.pbtxt"); }
 TEST(Learning, TppoBeatsRandom) { ExpectBeatsRandom("TPPO", "tppo.pbtxt"); }
 
 // Trains `config` (synchronous, 2 actor threads) on the scenario file for `steps`
-// agent-steps, then flies the last checkpoint on the evaluation `seeds` with the
-// deterministic actions swarm_sim --policy uses: one episode each.
+// agent-steps, then flies the last checkpoint on the evaluation `seeds` as swarm_sim
+// --policy does (Controller, deterministic actions): one episode each.
 std::vector<EpisodeResult> TrainAndFly(const std::string& scenario_file, TrainConfig c,
                                        int64_t steps, std::initializer_list<uint64_t> seeds) {
   const Scenario s = LoadScenario(std::string(SWARM_SOURCE_DIR) + "/scenarios/" + scenario_file);
@@ -117,28 +116,12 @@ std::vector<EpisodeResult> TrainAndFly(const std::string& scenario_file, TrainCo
   std::vector<EpisodeResult> out;
   EXPECT_TRUE(r.ok) << r.error;
   if (!r.ok) return out;
-  const CheckpointState st = ReadCheckpoint(r.checkpoint);
+  const CheckpointPolicy policy = ReadCheckpointPolicy(r.checkpoint);
   std::filesystem::remove_all(dir);
-  const std::shared_ptr<PolicySnapshot> snapshot = PolicyFromCheckpoint(st);
-  EXPECT_NE(snapshot, nullptr);
-  if (snapshot == nullptr) return out;
   for (const uint64_t seed : seeds) {
     World w(s, seed);
-    Rng rng(seed);
-    GaussianPolicy policy(w.obs_size(), 3, c.network(), &rng);
-    EXPECT_TRUE(policy.Load(*snapshot));
-    const int n = w.num_agents();
-    std::vector<float> obs(static_cast<size_t>(n) * w.obs_size()), actions(3 * n), logp(n),
-        rewards(n);
-    EpisodeMetrics m;
-    m.Begin(w, 0);
-    for (bool done = false; !done;) {
-      w.Observe(obs);
-      policy.Act(obs, n, &rng, true, actions, logp);
-      done = w.Step(actions, obs, rewards);
-      m.Record(w);
-    }
-    out.push_back(m.Finish(w));
+    Controller controller(&policy, w);
+    out.push_back(PlayEpisode(&w, &controller, 0));
     const EpisodeResult& e = out.back();
     std::printf(
         "%s seed %llu: surround %.2f, too close %.2f, too far %.2f, from step %d, obstacle "
