@@ -380,63 +380,66 @@ bool PrintFullVsRaw(const Pair& total, int n, int j_count, int episodes,
   return pass;
 }
 
-bool RunFullVsRaw(const Options& o) {
-  const swarm::Scenario scenario = Load(o, "table1_arena100.pbtxt");
-  swarm::World world(scenario, scenario.seed());
-  const int n = world.num_agents();
-  const int steps =
-      o.steps > 0 ? std::min(o.steps, scenario.episode_steps()) : scenario.episode_steps();
-  const int j_count = static_cast<int>(world.tof_directions().size());
-  std::vector<float> actions(3 * n), obs(static_cast<size_t>(n) * world.obs_size()), rewards(n);
-  std::vector<float> recorded(static_cast<size_t>(steps) * 3 * n);
-  swarm::TofSensors exact_tof(world.tof_directions(), scenario.sensing().sensor_range());
-  std::vector<float> exact(static_cast<size_t>(n) * j_count);
+// FULL and RAW side by side on one scenario: the world, the actions FULL took (RAW replays
+// them) and the exact ToF that RAW's scene is also read with.
+struct FullVsRaw {
+  FullVsRaw(const swarm::Scenario& s, int steps)
+      : scenario(s),
+        world(s, s.seed()),
+        n(world.num_agents()),
+        j_count(static_cast<int>(world.tof_directions().size())),
+        actions(3 * n),
+        obs(static_cast<size_t>(n) * world.obs_size()),
+        rewards(n),
+        recorded(static_cast<size_t>(steps) * 3 * n),
+        exact_tof(world.tof_directions(), s.sensing().sensor_range()),
+        exact(static_cast<size_t>(n) * j_count) {}
 
-  std::printf(
-      "\n== FULL vs RAW: %s (arena %.0f, %d agents, %d obstacles, J=%d rays of %.0f, "
-      "dt %.3f), seed %llu\n",
-      scenario.name().c_str(), scenario.arena_size(), n, static_cast<int>(world.obstacles().size()),
-      j_count, scenario.sensing().sensor_range(), scenario.physics().time_step(),
-      static_cast<unsigned long long>(scenario.seed()));
-  std::printf("   %d timed episodes x %d steps after %d warm-up steps of each\n", o.episodes, steps,
-              o.warmup);
+  // FULL's steps [b, e): the scripted actions, recorded, and World::Step, timed apart.
+  void FullSteps(int b, int e, Pair& p) {
+    for (int s = b; s < e; ++s) {
+      const auto c0 = Clock::now();
+      swarm::ScriptedActions(world, actions);
+      const double g0 = world.geodesic_seconds();
+      const auto c1 = Clock::now();
+      world.Step(actions, obs, rewards);
+      const auto c2 = Clock::now();
+      p.ctrl_s += Seconds(c0, c1);
+      p.full_s += Seconds(c1, c2);
+      p.full_geo_s += world.geodesic_seconds() - g0;
+      p.full_hits += Hits(world.tof());
+      p.respawns += world.events().obstacle_collisions + world.events().exits;
+      std::copy(actions.begin(), actions.end(), recorded.begin() + static_cast<size_t>(s) * 3 * n);
+    }
+  }
+
+  // RAW replaying steps [b, e), then its scene read with the exact ToF (timed apart).
+  void RawSteps(RawScene& raw, int b, int e, Pair& p) {
+    for (int s = b; s < e; ++s) {
+      const auto r0 = Clock::now();
+      raw.Step(&recorded[static_cast<size_t>(s) * 3 * n]);
+      const auto r1 = Clock::now();
+      p.raw_s += Seconds(r0, r1);
+      p.raw_hits += Hits(raw.tof());
+      raw.ExactTof(exact_tof, exact);
+      p.exact_s += Seconds(r1, Clock::now());
+      for (size_t k = 0; k < exact.size(); ++k) {
+        const float x = exact[k], r = raw.tof()[k];
+        if (std::fabs(x - r) <= 1e-3f) continue;
+        ++(x == 0 ? p.raw_only : r == 0 ? p.exact_only : r > x ? p.raw_nearer : p.raw_farther);
+      }
+    }
+  }
 
   // One episode of each, in alternating blocks of kBlock steps (FULL, then RAW replaying
-  // the block's actions) so that both see the same machine state.
-  constexpr int kBlock = 150;
-  auto episode = [&](int count, Pair& p) {
+  // the block's actions) so that both see the same machine state; then the reset, timed.
+  void Episode(int count, Pair& p) {
+    constexpr int kBlock = 150;
     RawScene raw(scenario, world.obstacles(), world.agent_positions(), world.tof_directions());
     for (int b = 0; b < count; b += kBlock) {
       const int e = std::min(count, b + kBlock);
-      for (int s = b; s < e; ++s) {
-        const auto c0 = Clock::now();
-        swarm::ScriptedActions(world, actions);
-        const double g0 = world.geodesic_seconds();
-        const auto c1 = Clock::now();
-        world.Step(actions, obs, rewards);
-        const auto c2 = Clock::now();
-        p.ctrl_s += Seconds(c0, c1);
-        p.full_s += Seconds(c1, c2);
-        p.full_geo_s += world.geodesic_seconds() - g0;
-        p.full_hits += Hits(world.tof());
-        p.respawns += world.events().obstacle_collisions + world.events().exits;
-        std::copy(actions.begin(), actions.end(),
-                  recorded.begin() + static_cast<size_t>(s) * 3 * n);
-      }
-      for (int s = b; s < e; ++s) {
-        const auto r0 = Clock::now();
-        raw.Step(&recorded[static_cast<size_t>(s) * 3 * n]);
-        const auto r1 = Clock::now();
-        p.raw_s += Seconds(r0, r1);
-        p.raw_hits += Hits(raw.tof());
-        raw.ExactTof(exact_tof, exact);
-        p.exact_s += Seconds(r1, Clock::now());
-        for (size_t k = 0; k < exact.size(); ++k) {
-          const float e = exact[k], r = raw.tof()[k];
-          if (std::fabs(e - r) <= 1e-3f) continue;
-          ++(e == 0 ? p.raw_only : r == 0 ? p.exact_only : r > e ? p.raw_nearer : p.raw_farther);
-        }
-      }
+      FullSteps(b, e, p);
+      RawSteps(raw, b, e, p);
     }
     p.raw_phys_s += raw.physics_seconds();
     p.raw_ray_s += raw.ray_seconds();
@@ -447,17 +450,40 @@ bool RunFullVsRaw(const Options& o) {
     const auto r0 = Clock::now();
     world.Reset();
     p.reset_s += Seconds(r0, Clock::now());
-  };
+  }
 
+  const swarm::Scenario& scenario;
+  swarm::World world;
+  const int n, j_count;
+  std::vector<float> actions, obs, rewards, recorded;
+  swarm::TofSensors exact_tof;
+  std::vector<float> exact;
+};
+
+bool RunFullVsRaw(const Options& o) {
+  const swarm::Scenario scenario = Load(o, "table1_arena100.pbtxt");
+  const int steps =
+      o.steps > 0 ? std::min(o.steps, scenario.episode_steps()) : scenario.episode_steps();
+  FullVsRaw run(scenario, steps);
+  const int n = run.n;
+  std::printf(
+      "\n== FULL vs RAW: %s (arena %.0f, %d agents, %d obstacles, J=%d rays of %.0f, "
+      "dt %.3f), seed %llu\n",
+      scenario.name().c_str(), scenario.arena_size(), n,
+      static_cast<int>(run.world.obstacles().size()), run.j_count,
+      scenario.sensing().sensor_range(), scenario.physics().time_step(),
+      static_cast<unsigned long long>(scenario.seed()));
+  std::printf("   %d timed episodes x %d steps after %d warm-up steps of each\n", o.episodes, steps,
+              o.warmup);
   if (o.warmup > 0) {
     Pair warm;
-    episode(std::min(o.warmup, steps), warm);
+    run.Episode(std::min(o.warmup, steps), warm);
   }
   Pair total;
   std::vector<double> ratios;
   for (int e = 0; e < o.episodes; ++e) {
     Pair p;
-    episode(steps, p);
+    run.Episode(steps, p);
     const double as = static_cast<double>(p.steps) * n;
     std::printf(
         "   episode %d: full %7.1f us/step (%8.0f agent-steps/s)  raw %6.1f us/step "
@@ -470,7 +496,7 @@ bool RunFullVsRaw(const Options& o) {
     total += p;
   }
   std::sort(ratios.begin(), ratios.end());
-  return PrintFullVsRaw(total, n, j_count, o.episodes, ratios);
+  return PrintFullVsRaw(total, n, run.j_count, o.episodes, ratios);
 }
 
 // ---------------------------------------------------------------------------------------
