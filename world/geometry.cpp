@@ -34,4 +34,18 @@ float DistanceToShape(const ShapeGeom& g, const Vec3f& p) {
   }
 }
 
+std::vector<BoxSpec> WallWithOpening(float x, float thickness, float arena, float y0, float y1,
+                                     float z0, float z1) {
+  std::vector<BoxSpec> boxes;
+  auto strip = [&](float ylo, float yhi, float zlo, float zhi) {
+    if (yhi > ylo && zhi > zlo)
+      boxes.push_back({{x, (ylo + yhi) / 2, (zlo + zhi) / 2}, {thickness, yhi - ylo, zhi - zlo}});
+  };
+  strip(0, y0, 0, arena);
+  strip(y1, arena, 0, arena);
+  strip(y0, y1, 0, z0);
+  strip(y0, y1, z1, arena);
+  return boxes;
+}
+
 }  // namespace swarm

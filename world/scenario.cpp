@@ -30,6 +30,12 @@ class Checker : public FieldChecker {
         Fail(path + ".max." + k, "must be >= " + path + ".min." + k);
     }
   }
+  // A range given by two fields `prefix`min_`name` and `prefix`max_`name`: min <= max.
+  void Ordered(const std::string& prefix, const std::string& name, float min, float max) const {
+    if (max < min)
+      Fail(prefix + "max_" + name,
+           "must be >= " + prefix + "min_" + name + " (" + Str(min) + "), got " + Str(max));
+  }
   void CheckMotion(const std::string& path, const Motion& m, float arena) const {
     if (m.pattern() == Motion::STATIC) return;
     Positive(path + ".speed", m.speed());
@@ -98,11 +104,36 @@ void CheckObstacle(const Checker& c, const std::string& path, const Obstacle& o,
 void CheckRandomObstacles(const Checker& c, const RandomObstacles& r, float arena) {
   c.NonNegative("random_obstacles.count", r.count());
   c.Positive("random_obstacles.min_size", r.min_size());
-  if (r.max_size() < r.min_size())
-    c.Fail("random_obstacles.max_size", "must be >= min_size (" + Checker::Str(r.min_size()) +
-                                            "), got " + Checker::Str(r.max_size()));
+  c.Ordered("random_obstacles.", "size", r.min_size(), r.max_size());
   c.InRange("random_obstacles.moving_fraction", r.moving_fraction(), 0, 1);
   c.CheckMotion("random_obstacles.motion", r.motion(), arena);
+}
+
+void CheckRandomWalls(const Checker& c, const Scenario& s) {
+  const RandomWalls& w = s.random_walls();
+  const float arena = s.arena_size();
+  c.NonNegative("random_walls.count", w.count());
+  if (w.count() == 0) return;
+  c.InRange("random_walls.thickness", w.thickness(), 0, arena);
+  c.Positive("random_walls.thickness", w.thickness());
+  for (const auto& [name, has] : {std::pair{"min_position", w.has_min_position()},
+                                  std::pair{"max_position", w.has_max_position()}})
+    if (!has) c.Fail(std::string("random_walls.") + name, "is required when count > 0");
+  c.InRange("random_walls.min_position", w.min_position(), 0, arena);
+  c.InRange("random_walls.max_position", w.max_position(), 0, arena);
+  c.Ordered("random_walls.", "position", w.min_position(), w.max_position());
+  // The opening must let a drone through.
+  const float diameter = 2 * s.agents().radius();
+  if (w.min_opening() <= diameter)
+    c.Fail("random_walls.min_opening", "must exceed a drone's diameter (" + Checker::Str(diameter) +
+                                           "), got " + Checker::Str(w.min_opening()));
+  c.InRange("random_walls.max_opening", w.max_opening(), 0, arena);
+  c.Ordered("random_walls.", "opening", w.min_opening(), w.max_opening());
+  c.InRange("random_walls.min_opening_center", w.min_opening_center(), 0, arena);
+  if (w.has_max_opening_center()) {
+    c.InRange("random_walls.max_opening_center", w.max_opening_center(), 0, arena);
+    c.Ordered("random_walls.", "opening_center", w.min_opening_center(), w.max_opening_center());
+  }
 }
 
 // A target's position `path`: inside the arena and outside every static explicit obstacle
@@ -274,6 +305,7 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   for (int i = 0; i < s.obstacles_size(); ++i)
     CheckObstacle(c, "obstacles[" + std::to_string(i) + "]", s.obstacles(i), arena);
   CheckRandomObstacles(c, s.random_obstacles(), arena);
+  CheckRandomWalls(c, s);
   CheckTargets(c, s);
   CheckEvents(c, s);
   c.Positive("episode_steps", s.episode_steps());
@@ -283,6 +315,30 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   c.InRange("rewards.safety_range", s.rewards().safety_range(), 0, s.sensing().sensor_range());
   CheckFreeSpace(c, s);
   if (s.has_training()) CheckTraining(c, s);
+}
+
+std::vector<BoxSpec> DrawWalls(const Scenario& s, Rng* rng) {
+  const RandomWalls& w = s.random_walls();
+  const float arena = s.arena_size();
+  auto uniform = [rng](float lo, float hi) { return static_cast<float>(rng->Uniform(lo, hi)); };
+  std::vector<BoxSpec> boxes;
+  for (int i = 0; i < w.count(); ++i) {
+    const float x = uniform(w.min_position(), w.max_position());
+    const float wy = uniform(w.min_opening(), w.max_opening());
+    const float wz = w.square_opening() ? wy : uniform(w.min_opening(), w.max_opening());
+    const float hi = w.has_max_opening_center() ? w.max_opening_center() : arena;
+    // The opening's centre, moved so that the opening lies inside the arena.
+    auto centre = [&](float width) {
+      const float c = uniform(w.min_opening_center(), hi);
+      return width >= arena ? arena / 2 : std::clamp(c, width / 2, arena - width / 2);
+    };
+    const float cy = centre(wy), cz = centre(wz);
+    const float y0 = std::max(0.0f, cy - wy / 2), y1 = std::min(arena, cy + wy / 2);
+    const float z0 = std::max(0.0f, cz - wz / 2), z1 = std::min(arena, cz + wz / 2);
+    for (const BoxSpec& b : WallWithOpening(x, w.thickness(), arena, y0, y1, z0, z1))
+      boxes.push_back(b);
+  }
+  return boxes;
 }
 
 Scenario TrainingScenario(const Scenario& s) {

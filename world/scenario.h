@@ -2,9 +2,12 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
+#include "common/rng.h"
 #include "common/text_proto.h"
 #include "idl/scenario.pb.h"
+#include "world/geometry.h"
 
 namespace swarm {
 
@@ -21,6 +24,9 @@ void ValidateScenario(const Scenario& scenario, const TextProtoFile* file);
 // The scenario the actors train on: `scenario` with its `training` fields merged in (and
 // no `training` of its own).
 Scenario TrainingScenario(const Scenario& scenario);
+
+// The boxes of the scenario's random walls (random_walls) for one reset, drawn from `rng`.
+std::vector<BoxSpec> DrawWalls(const Scenario& scenario, Rng* rng);
 
 // Voxel edge actually used: voxel_size, or arena_size / 50 when it is 0.
 float EffectiveVoxelSize(const Scenario& scenario);

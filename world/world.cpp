@@ -160,6 +160,8 @@ void World::BuildObstacles() {
     }
     add(shape, center, size, motion, true);
   }
+  for (const BoxSpec& b : DrawWalls(model_.scenario, &state_.rng))
+    add(BOX, b.center, b.size, Motion(), true);
   BlockStaticObstacles();
 }
 

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -121,6 +122,21 @@ const BadFile kBadFiles[] = {
      "arena_size: 20\n"
      "training { agents { spawn_box { min { x: 5 } max { x: 30 } } } }\n",
      2, "training", "agents.spawn_box.max.x"},
+    {"wall_hole_too_small.pbtxt",
+     "arena_size: 20\n"
+     "random_walls {\n"
+     "  count: 1 min_position: 10 max_position: 10\n"
+     "  min_opening: 0.8 max_opening: 2\n"  // line 4
+     "}\n",
+     4, "random_walls.min_opening", "must exceed a drone's diameter (1)"},
+    {"wall_without_position.pbtxt",
+     "arena_size: 20\n"
+     "random_walls { count: 2 max_position: 10 }\n",
+     2, "random_walls.min_position", "is required"},
+    {"wall_positions_reversed.pbtxt",
+     "arena_size: 20\n"
+     "random_walls { count: 1 min_position: 12 max_position: 8 }\n",
+     2, "random_walls.max_position", "must be >= random_walls.min_position (12)"},
     {"comm_radius.pbtxt",
      "arena_size: 20\n"
      "sensing {\n"
@@ -222,6 +238,70 @@ TEST(TrainingScenarioTest, MergesTheOverlay) {
   Scenario plain = s;
   plain.clear_training();
   EXPECT_EQ(TrainingScenario(plain).SerializeAsString(), plain.SerializeAsString());
+}
+
+// A wall with an opening is the strips around it, which cover the cross-section but for the
+// opening; an opening as wide as the arena leaves a gap at the side (Experiment 3's wall).
+TEST(WallWithOpeningTest, StripsCoverAllButTheOpening) {
+  const std::vector<BoxSpec> hole = WallWithOpening(15, 1, 30, 14, 16, 10, 13);
+  ASSERT_EQ(hole.size(), 4u);
+  float area = 0;
+  for (const BoxSpec& b : hole) {
+    EXPECT_EQ(b.center.x, 15);
+    EXPECT_EQ(b.size.x, 1);
+    area += b.size.y * b.size.z;
+    // No strip reaches into the opening.
+    const bool apart = b.center.y + b.size.y / 2 <= 14 || b.center.y - b.size.y / 2 >= 16 ||
+                       b.center.z + b.size.z / 2 <= 10 || b.center.z - b.size.z / 2 >= 13;
+    EXPECT_TRUE(apart) << b.center.y << " " << b.center.z;
+  }
+  EXPECT_FLOAT_EQ(area, 30 * 30 - 2 * 3);
+  const std::vector<BoxSpec> gap = WallWithOpening(25, 1, 50, 40, 50, 0, 50);
+  ASSERT_EQ(gap.size(), 1u);
+  EXPECT_FLOAT_EQ(gap[0].center.y, 20);
+  EXPECT_FLOAT_EQ(gap[0].size.y, 40);
+  EXPECT_FLOAT_EQ(gap[0].size.z, 50);
+}
+
+// Drawn walls keep to their ranges, their openings inside the arena, and differ from draw to
+// draw; a range of one value gives one wall.
+TEST(DrawWallsTest, OpeningsInRangeAndInsideTheArena) {
+  Scenario s;
+  s.set_arena_size(30);
+  RandomWalls& w = *s.mutable_random_walls();
+  w.set_count(2), w.set_min_position(10), w.set_max_position(20);
+  w.set_min_opening(2), w.set_max_opening(8), w.set_square_opening(false);
+  w.set_min_opening_center(0), w.set_max_opening_center(30);
+  ValidateScenario(s, nullptr);
+  Rng rng(7);
+  std::vector<float> xs;
+  for (int draw = 0; draw < 50; ++draw) {
+    const std::vector<BoxSpec> boxes = DrawWalls(s, &rng);
+    ASSERT_GE(boxes.size(), 4u);  // an opening at an edge drops a strip
+    for (const BoxSpec& b : boxes) {
+      EXPECT_GE(b.center.x, 10);
+      EXPECT_LE(b.center.x, 20);
+      for (int k = 1; k < 3; ++k) {
+        EXPECT_GE(b.center[k] - b.size[k] / 2, -1e-4f);
+        EXPECT_LE(b.center[k] + b.size[k] / 2, 30 + 1e-4f);
+      }
+    }
+    // Each wall's strips leave an opening of 2 to 8 by 2 to 8: the area they cover.
+    float area = 0;
+    for (const BoxSpec& b : boxes)
+      if (b.center.x == boxes[0].center.x) area += b.size.y * b.size.z;
+    EXPECT_GE(30 * 30 - area, 4 - 1e-2f);
+    EXPECT_LE(30 * 30 - area, 64 + 1e-2f);
+    xs.push_back(boxes[0].center.x);
+  }
+  EXPECT_GT(*std::max_element(xs.begin(), xs.end()) - *std::min_element(xs.begin(), xs.end()), 5);
+  w.set_count(1), w.set_min_position(15), w.set_max_position(15);
+  w.set_min_opening(1.6f), w.set_max_opening(1.6f), w.set_square_opening(true);
+  w.set_min_opening_center(15.25f), w.set_max_opening_center(15.25f);
+  const std::vector<BoxSpec> fixed = DrawWalls(s, &rng);
+  EXPECT_EQ(fixed.size(), 4u);
+  for (const BoxSpec& b : fixed) EXPECT_EQ(b.center.x, 15);
+  EXPECT_FLOAT_EQ(fixed[0].size.y, 14.45f);  // y in [0, 14.45]
 }
 
 // Runs a shell command, returns its exit status and its stdout and stderr together.
