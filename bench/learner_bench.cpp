@@ -5,7 +5,8 @@
 //   PPO    PpoTrainer::Update at buffer 10240, minibatch 1024, 2 epochs, for the paper's
 //          2 x 64 and Table 8's 3 x 128 tanh networks: samples/s per epoch = 2 x 10240 /
 //          update time.
-//   SAC    SacTrainer's gradient steps at batch 256 for 2 x 64 ReLU networks: updates/s.
+//   SAC    SacTrainer's gradient steps at batch 256 for 2 x 64 and Table 8's 2 x 256 and
+//          2 x 128 + LSTM 128 ReLU networks: updates/s.
 //
 // Each is timed twice over. First plain (updates with nothing counted; the best of --reps
 // runs): the throughput, and "whole update" = the update's GEMM flops / update time.
@@ -138,7 +139,10 @@ swarm::Fragment Synthetic(int steps, int agents, int obs, uint64_t seed) {
 
 // "2x64": layers x width, as the paper names the networks.
 std::string Name(const swarm::TrainConfig& c) {
-  return std::to_string(c.network().hidden_size()) + "x" + std::to_string(c.network().hidden(0));
+  std::string name =
+      std::to_string(c.network().hidden_size()) + "x" + std::to_string(c.network().hidden(0));
+  if (c.network().lstm_size() > 0) name += "+LSTM" + std::to_string(c.network().lstm_size());
+  return name;
 }
 
 struct Result {
@@ -154,7 +158,10 @@ struct Result {
 // `steps` is what one Update does (gradient steps for SAC, 1 for PPO), for per-step figures.
 Result Bench(const swarm::TrainConfig& config, int steps, const Options& o) {
   const auto t = swarm::MakeTrainer(config, kObs, kAct, 1);
-  const swarm::Fragment f = Synthetic(64, kSamples / 64, kObs, 2);
+  swarm::Fragment f = Synthetic(64, kSamples / 64, kObs, 2);
+  const int lstm = config.network().lstm_size();
+  if (lstm > 0)  // the state entering each sequence, as the actor stores it: zero
+    f.initial_state.assign(64 / config.network().sequence_length() * f.agents * 2 * lstm, 0.0f);
   t->Add(f);
   t->Update(0);  // warm-up: sizes every buffer
   Result r;
@@ -239,20 +246,28 @@ int main(int argc, char** argv) {
     }
   }
 
-  if (o.only != "ppo") {
+  // SAC: section III.E's 2 x 64, Table 8's 2 x 256 and its customised 2 x 128 + LSTM 128
+  // (16-step sequences, a batch of 16 of them).
+  struct SacCase {
+    std::vector<int> hidden;
+    int lstm;
+  };
+  for (const SacCase& k :
+       {SacCase{{64, 64}, 0}, SacCase{{256, 256}, 0}, SacCase{{128, 128}, 128}}) {
+    if (o.only == "ppo") break;
     swarm::TrainConfig c;
     c.set_algorithm(swarm::SAC);
-    c.mutable_network()->add_hidden(64);
-    c.mutable_network()->add_hidden(64);
+    for (int h : k.hidden) c.mutable_network()->add_hidden(h);
     c.mutable_network()->set_activation(swarm::RELU);
+    c.mutable_network()->set_lstm_size(k.lstm);
     c.set_batch_size(256);
-    c.set_buffer_size(kSamples);  // replay capacity: each fragment replaces the last
-    const int steps = 512;        // gradient steps owed by each fragment
+    c.set_buffer_size(kSamples);               // replay capacity: each fragment replaces the last
+    const int steps = k.lstm > 0 ? 128 : 512;  // gradient steps owed by each fragment
     c.mutable_sac()->set_steps_per_update(kSamples / steps);
     c.mutable_sac()->set_updates_per_step(1);
-    std::printf(
-        "\nSAC   obs %d, act %d, ReLU, batch 256, %d gradient steps per Update (SacTrainer)\n",
-        kObs, kAct, steps);
+    if (k.hidden[0] == 64)
+      std::printf("\nSAC   obs %d, act %d, ReLU, batch 256, gradient steps of SacTrainer::Update\n",
+                  kObs, kAct);
     const Result r = Bench(c, steps, o);
     std::printf("  %-6s %.0f updates/s (%.0f us each, %.2f page faults)\n", Name(c).c_str(),
                 1 / r.update_seconds, r.update_seconds * 1e6, r.page_faults);
