@@ -7,10 +7,12 @@
 # with swarm_eval (deterministic actions, 5 evaluation seeds).
 #
 #   --steps N        agent-steps per run (default 1000000)
-#   --seeds "S..."   training seeds (default "1 2 3")
+#   --seeds "S..."   training seeds, the learner's --seed (default "1 2 3"; the actors
+#                    draw their own, so runs over DDS are not bit-reproducible)
 #   --algos "A..."   any of ppo tppo cppo sac csac (default: all five)
 #   --scenario FILE  default scenarios/exp1b_obstacles.pbtxt
-#   --out DIR        default runs/table8
+#   --out DIR        default runs/table8; a run's id (its DDS partition) is its directory's
+#                    name, ALGO-sSEED: run one table8 at a time on a host
 #   --build DIR      default ./build
 #
 # Writes DIR/table8.tsv (one row per run: agent-steps at the last update, final MCR, the
@@ -31,7 +33,7 @@ while [ $# -gt 0 ]; do
     --scenario) scenario="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --build) build="$2"; shift 2 ;;
-    -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "table8: unknown option $1 (--help lists them)" >&2; exit 2 ;;
   esac
 done
@@ -63,9 +65,15 @@ config() {
   echo "$file"
 }
 
-# stat FIELD FILE: the mean over the episodes of FIELD in an eval.json's summary.
+# stat FIELD FILE: the mean over the episodes of FIELD in an eval.json's summary, to three
+# decimals; nan when there is none.
 stat() {
-  grep '"summary"' "$2" | grep -o "\"$1\": {[^}]*}" | sed 's/.*"mean": \([^,}]*\).*/\1/'
+  local v
+  v="$(grep '"summary"' "$2" | grep -o "\"$1\": {[^}]*}" | sed 's/.*"mean": \([^,}]*\).*/\1/')" || true
+  case "$v" in
+    ''|null|nan) echo nan ;;
+    *) printf '%.3f\n' "$v" ;;
+  esac
 }
 
 for algo in $algos; do config "$algo" > /dev/null; done  # every name checked before the first run
@@ -83,15 +91,18 @@ for algo in $algos; do
       --log-level warn > "$run.log" 2>&1 ||
       { echo "table8: $algo seed $seed failed; its log is $run.log" >&2; exit 1; }
     wall=$(( $(date +%s) - t0 ))
-    ckpt="$(ls "$run"/ckpt-*.pb | tail -n 1)"
+    ckpt="$(ls "$run"/ckpt-*.pb 2> /dev/null | tail -n 1)" || true
+    [ -n "$ckpt" ] || { echo "table8: $algo seed $seed left no checkpoint in $run" >&2; exit 1; }
     "$build/tools/swarm_eval" --policy "$ckpt" --scenarios "$scenario" --seeds 5 --no-pictures \
-      --log-level warn --out "$run/eval" > /dev/null
+      --log-level warn --out "$run/eval" > /dev/null ||
+      { echo "table8: swarm_eval failed on $ckpt" >&2; exit 1; }
     # metrics.csv: step, mcr, ..., samples_per_s (column 9).
     read -r last_steps final late sps <<< "$(awk -F, 'NR > 1 { n++; s[n] = $1; m[n] = $2; r += $9 }
       END { k = int(n * 0.9) + 1; c = 0; t = 0
             for (i = k; i <= n; i++) if (m[i] != "nan") { t += m[i]; c++ }
+            if (!n) { print "0 nan nan nan"; exit }
             printf "%d %s %s %.0f\n", s[n], m[n], c ? sprintf("%.1f", t / c) : "nan", r / n }' "$run/metrics.csv")"
-    printf '%s\t%s\t%s\t%s\t%s\t%.3f\t%.3f\t%s\t%s\n' "$algo" "$seed" "$last_steps" "$final" \
+    printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$algo" "$seed" "$last_steps" "$final" \
       "$late" "$(stat surround_fraction "$run/eval/eval.json")" \
       "$(stat obstacle_collisions_per_agent "$run/eval/eval.json")" "$wall" "$sps" >> "$tsv"
     done=$((done + 1))
@@ -133,5 +144,6 @@ if command -v gnuplot > /dev/null; then
     set datafile separator ','; set key autotitle columnhead bottom right;
     set xlabel 'agent-steps'; set ylabel 'MCR (mean return of the last 100 episodes)';
     set title 'Table 8 on $(basename "$scenario" .pbtxt): $steps agent-steps, seeds $seeds';
-    plot $plot" && echo "table8: curves in $out/table8.png" >&2
+    plot $plot" && echo "table8: curves in $out/table8.png" >&2 ||
+    echo "table8: gnuplot could not draw $out/table8.png" >&2
 fi
