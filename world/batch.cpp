@@ -2,35 +2,59 @@
 
 #include <algorithm>
 
+#include "world/scenario.h"
+
 namespace swarm {
 
-WorldBatch::WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed) {
-  for (int w = 0; w < num_worlds; ++w)
-    worlds_.push_back(std::make_unique<World>(scenario, seed + static_cast<uint64_t>(w)));
-  agents_ = worlds_.empty() ? 0 : worlds_[0]->num_agents();
-  obs_size_ = worlds_.empty() ? 0 : worlds_[0]->obs_size();
+WorldBatch::WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed)
+    : seed_(seed),
+      members_(MixtureMembers(scenario)),
+      slots_(num_worlds),
+      rng_(seed ^ 0x6d6978ULL) {
+  const int m = static_cast<int>(members_.size());
+  for (int w = 0; w < num_worlds; ++w) {
+    Slot& slot = slots_[w];
+    slot.copies.resize(m);
+    slot.member = w % m;
+    slot.copies[slot.member] = std::make_unique<World>(
+        members_[slot.member], seed + static_cast<uint64_t>(w + num_worlds * slot.member));
+  }
+  agents_ = slots_.empty() ? 0 : world(0).num_agents();
+  obs_size_ = slots_.empty() ? 0 : world(0).obs_size();
   obs_.assign(static_cast<size_t>(total_agents()) * obs_size_, 0.0f);
   final_obs_.assign(obs_.size(), 0.0f);
   rewards_.assign(total_agents(), 0.0f);
   dones_.assign(num_worlds, 0);
   for (int w = 0; w < num_worlds; ++w)
-    worlds_[w]->Observe(std::span<float>(obs_).subspan(static_cast<size_t>(w) * agents_ * obs_size_,
-                                                       static_cast<size_t>(agents_) * obs_size_));
+    world(w).Observe(std::span<float>(obs_).subspan(static_cast<size_t>(w) * agents_ * obs_size_,
+                                                    static_cast<size_t>(agents_) * obs_size_));
+}
+
+void WorldBatch::NextEpisode(int w) {
+  Slot& slot = slots_[w];
+  const int m = static_cast<int>(members_.size());
+  if (m > 1) slot.member = static_cast<int>(rng_.Below(m));
+  std::unique_ptr<World>& copy = slot.copies[slot.member];
+  if (copy == nullptr) {  // built already reset
+    copy = std::make_unique<World>(members_[slot.member],
+                                   seed_ + static_cast<uint64_t>(w + num_worlds() * slot.member));
+  } else {
+    copy->Reset();
+  }
 }
 
 void WorldBatch::Step(std::span<const float> actions) {
   const size_t rows = static_cast<size_t>(agents_);
   for (int w = 0; w < num_worlds(); ++w) {
-    World& world = *worlds_[w];
     const std::span<float> obs =
         std::span<float>(obs_).subspan(w * rows * obs_size_, rows * obs_size_);
-    const bool done = world.Step(actions.subspan(w * rows * 3, rows * 3), obs,
-                                 std::span<float>(rewards_).subspan(w * rows, rows));
+    const bool done = world(w).Step(actions.subspan(w * rows * 3, rows * 3), obs,
+                                    std::span<float>(rewards_).subspan(w * rows, rows));
     dones_[w] = done;
     if (done) {
       std::copy(obs.begin(), obs.end(), final_obs_.begin() + w * rows * obs_size_);
-      world.Reset();
-      world.Observe(obs);
+      NextEpisode(w);
+      world(w).Observe(obs);
     }
   }
 }

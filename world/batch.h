@@ -10,16 +10,21 @@
 #include <vector>
 
 #include "common/env.h"
+#include "common/rng.h"
 #include "world/world.h"
 
 namespace swarm {
 
 class WorldBatch : public VectorEnv {
  public:
-  // World w is seeded with seed + w (EnvPool's convention).
+  // World w is seeded with seed + w (EnvPool's convention). With a training mixture
+  // (Scenario.mixture, MixtureMembers in world/scenario.h), world w starts in member
+  // w mod M and draws its next member uniformly at every reset; its copy of member m is
+  // built the first time it is drawn, seeded with seed + w + num_worlds * m, and kept for
+  // its later episodes there.
   WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed);
 
-  int num_worlds() const override { return static_cast<int>(worlds_.size()); }
+  int num_worlds() const override { return static_cast<int>(slots_.size()); }
   int agents_per_world() const override { return agents_; }
   int obs_size() const override { return obs_size_; }
   int act_size() const override { return 3; }
@@ -34,12 +39,25 @@ class WorldBatch : public VectorEnv {
   // For a world whose episode ended in the last Step(): its agents' last observations
   // before the reset (same layout as observations(); other worlds' rows are stale).
   std::span<const float> final_observations() const override { return final_obs_; }
-  World& world(int w) { return *worlds_[w]; }
-  const World& world(int w) const { return *worlds_[w]; }
+  // World w's current world, and the mixture member it flies (0 without a mixture).
+  World& world(int w) { return *slots_[w].copies[slots_[w].member]; }
+  const World& world(int w) const { return *slots_[w].copies[slots_[w].member]; }
+  int member(int w) const { return slots_[w].member; }
 
  private:
+  // One world of the batch: its copy of each mixture member drawn so far.
+  struct Slot {
+    std::vector<std::unique_ptr<World>> copies;
+    int member = 0;
+  };
+  // Ends world w's episode: the next member's world, reset.
+  void NextEpisode(int w);
+
   int agents_ = 0, obs_size_ = 0;
-  std::vector<std::unique_ptr<World>> worlds_;
+  uint64_t seed_ = 0;
+  std::vector<Scenario> members_;
+  std::vector<Slot> slots_;
+  Rng rng_;
   std::vector<float> obs_, final_obs_, rewards_;
   std::vector<uint8_t> dones_;
 };

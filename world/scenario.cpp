@@ -32,7 +32,7 @@ class Checker : public FieldChecker {
   }
   // A range given by two fields `prefix`min_`name` and `prefix`max_`name`: min <= max.
   void Ordered(const std::string& prefix, const std::string& name, float min, float max) const {
-    if (max < min)
+    if (!(max >= min))  // NaN fails too
       Fail(prefix + "max_" + name,
            "must be >= " + prefix + "min_" + name + " (" + Str(min) + "), got " + Str(max));
   }
@@ -124,7 +124,7 @@ void CheckRandomWalls(const Checker& c, const Scenario& s) {
   c.Ordered("random_walls.", "position", w.min_position(), w.max_position());
   // The opening must let a drone through.
   const float diameter = 2 * s.agents().radius();
-  if (w.min_opening() <= diameter)
+  if (!(w.min_opening() > diameter))
     c.Fail("random_walls.min_opening", "must exceed a drone's diameter (" + Checker::Str(diameter) +
                                            "), got " + Checker::Str(w.min_opening()));
   c.InRange("random_walls.max_opening", w.max_opening(), 0, arena);
@@ -265,22 +265,46 @@ void CheckFreeSpace(const Checker& c, const Scenario& s) {
                                Checker::Str(free_volume));
 }
 
-// The scenario as trained must itself be valid and observe what the scenario observes.
-void CheckTraining(const Checker& c, const Scenario& s) {
-  if (s.training().has_training()) c.Fail("training.training", "a training overlay holds no other");
-  const Scenario t = TrainingScenario(s);
+// `trained`, what training flies as `path` makes it, must itself be valid and observe what
+// the scenario `s` observes.
+void CheckTrained(const Checker& c, const std::string& path, const Scenario& s, Scenario trained) {
+  trained.clear_mixture();  // each member is checked on its own
   try {
-    ValidateScenario(t, nullptr);
+    ValidateScenario(trained, nullptr);
   } catch (const ConfigError& e) {
-    c.Fail("training", std::string("the scenario as trained is not valid: ") + e.what());
+    c.Fail(path, std::string("the scenario as trained is not valid: ") + e.what());
   }
-  const ObservationLayout want(s), got(t);
+  const ObservationLayout want(s), got(trained);
   for (const ObservationBlockInfo& b : kObservationBlocks)
     if ((want.*b.block).width != (got.*b.block).width)
-      c.Fail("training", std::string("changes the observation's layout: the ") + b.name +
-                             " block is " + std::to_string((want.*b.block).width) +
-                             " floats wide, " + std::to_string((got.*b.block).width) +
-                             " as trained");
+      c.Fail(path, std::string("changes the observation's layout: the ") + b.name + " block is " +
+                       std::to_string((want.*b.block).width) + " floats wide, " +
+                       std::to_string((got.*b.block).width) + " as trained");
+}
+
+void CheckTraining(const Checker& c, const Scenario& s) {
+  if (s.training().has_training()) c.Fail("training.training", "a training overlay holds no other");
+  if (s.training().mixture_size() > 0)
+    c.Fail("training.mixture", "give the mixture in the scenario, not in its training overlay");
+  CheckTrained(c, "training", s, TrainingScenario(s));
+}
+
+// Every member of the training mixture as trained: valid, the observation's layout and the
+// agent count kept (an actor's worlds step as one batch).
+void CheckMixture(const Checker& c, const Scenario& s) {
+  const Scenario trained = TrainingScenario(s);
+  const std::vector<Scenario> members = MixtureMembers(trained);
+  const int count = trained.agents().count();
+  for (int i = 0; i < s.mixture_size(); ++i) {
+    const std::string path = "mixture[" + std::to_string(i) + "]";
+    if (s.mixture(i).has_training() || s.mixture(i).mixture_size() > 0)
+      c.Fail(path, "a mixture member holds no training overlay or mixture of its own");
+    CheckTrained(c, path, s, members[i]);
+    if (members[i].agents().count() != count)
+      c.Fail(path + ".agents.count", "must keep the " + std::to_string(count) +
+                                         " agents (an actor's worlds step as one batch), got " +
+                                         std::to_string(members[i].agents().count()));
+  }
 }
 
 }  // namespace
@@ -315,6 +339,7 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   c.InRange("rewards.safety_range", s.rewards().safety_range(), 0, s.sensing().sensor_range());
   CheckFreeSpace(c, s);
   if (s.has_training()) CheckTraining(c, s);
+  if (s.mixture_size() > 0) CheckMixture(c, s);
 }
 
 std::vector<BoxSpec> DrawWalls(const Scenario& s, Rng* rng) {
@@ -339,6 +364,19 @@ std::vector<BoxSpec> DrawWalls(const Scenario& s, Rng* rng) {
       boxes.push_back(b);
   }
   return boxes;
+}
+
+std::vector<Scenario> MixtureMembers(const Scenario& trained) {
+  Scenario base = trained;
+  base.clear_mixture();
+  if (trained.mixture_size() == 0) return {base};
+  std::vector<Scenario> members;
+  for (const Scenario& m : trained.mixture()) {
+    Scenario member = base;
+    member.MergeFrom(m);
+    members.push_back(std::move(member));
+  }
+  return members;
 }
 
 Scenario TrainingScenario(const Scenario& s) {

@@ -28,6 +28,11 @@ Scenario TrainingScenario(const Scenario& scenario);
 // The boxes of the scenario's random walls (random_walls) for one reset, drawn from `rng`.
 std::vector<BoxSpec> DrawWalls(const Scenario& scenario, Rng* rng);
 
+// The worlds training flies, from the scenario as trained (TrainingScenario): one per
+// member of its mixture, each with the member's fields merged in (repeated ones appended),
+// or the scenario itself when it has none. None holds a mixture.
+std::vector<Scenario> MixtureMembers(const Scenario& trained);
+
 // Voxel edge actually used: voxel_size, or arena_size / 50 when it is 0.
 float EffectiveVoxelSize(const Scenario& scenario);
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -103,6 +104,54 @@ Scenario Windy(Islands::Assignment assignment) {
   s.mutable_islands()->set_assignment(assignment);
   ValidateScenario(s, nullptr);
   return s;
+}
+
+// A training mixture: each world flies one member at a time and draws the next at its
+// reset; every member is flown, each as its own merged scenario (here a 30- and a 50-unit
+// arena); the same seed gives the same members and worlds.
+TEST(WorldBatch, MixtureWorldsDrawTheirMemberAtEachReset) {
+  Scenario s = Busy(10);
+  s.add_mixture();  // the scenario as it is
+  s.add_mixture()->set_arena_size(50);
+  ValidateScenario(s, nullptr);
+  auto run = [&s](std::vector<int>* members, std::vector<float>* arenas) {
+    WorldBatch batch(s, 3, 5);
+    std::vector<float> actions(3 * batch.total_agents(), 0.2f);
+    for (int i = 0; i < 400; ++i) {
+      batch.Step(actions);
+      for (int w = 0; w < batch.num_worlds(); ++w)
+        if (batch.dones()[w]) {
+          members->push_back(batch.member(w));
+          arenas->push_back(batch.world(w).scenario().arena_size());
+          EXPECT_EQ(batch.world(w).step(), 0);
+          EXPECT_EQ(batch.world(w).num_agents(), 12);
+        }
+    }
+    for (float x : batch.observations()) ASSERT_TRUE(std::isfinite(x));
+  };
+  std::vector<int> members, again;
+  std::vector<float> arenas, arenas_again;
+  run(&members, &arenas);
+  ASSERT_EQ(members.size(), 120u);  // 3 worlds x 40 episodes
+  const long second = std::count(members.begin(), members.end(), 1);
+  EXPECT_GT(second, 30);
+  EXPECT_LT(second, 90);
+  for (size_t i = 0; i < members.size(); ++i) EXPECT_EQ(arenas[i], members[i] ? 50 : 30);
+  run(&again, &arenas_again);
+  EXPECT_EQ(members, again);
+  // A world that comes back to a member flies its copy of it again.
+  WorldBatch batch(s, 1, 5);
+  std::vector<float> actions(3 * batch.total_agents(), 0.0f);
+  const World* first[2] = {nullptr, nullptr};
+  int returns = 0;
+  for (int i = 0; i < 200; ++i) {
+    batch.Step(actions);
+    const World*& seen = first[batch.member(0)];
+    if (seen == nullptr) seen = &batch.world(0);
+    returns += seen == &batch.world(0) && batch.dones()[0];
+    EXPECT_EQ(seen, &batch.world(0));
+  }
+  EXPECT_GT(returns, 10);
 }
 
 TEST(WorldBatch, StepLoopDoesNotAllocate) {

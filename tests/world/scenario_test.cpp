@@ -137,6 +137,28 @@ const BadFile kBadFiles[] = {
      "arena_size: 20\n"
      "random_walls { count: 1 min_position: 12 max_position: 8 }\n",
      2, "random_walls.max_position", "must be >= random_walls.min_position (12)"},
+    {"mixture_changes_agents.pbtxt",
+     "arena_size: 20\n"
+     "agents { count: 6 }\n"
+     "mixture { arena_size: 30 }\n"
+     "mixture { agents { count: 8 } }\n",  // line 4
+     4, "mixture[1].agents.count", "must keep the 6 agents"},
+    {"mixture_changes_layout.pbtxt",
+     "arena_size: 20\n"
+     "mixture { sensing { histogram_bins: 4 } }\n",
+     2, "mixture[0]", "the hvc block is 96 floats wide, 12 as trained"},
+    {"mixture_invalid.pbtxt",
+     "arena_size: 20\n"
+     "mixture { random_walls { count: 1 } }\n",
+     2, "mixture[0]", "random_walls.min_position"},
+    {"mixture_with_overlay.pbtxt",
+     "arena_size: 20\n"
+     "mixture { training { arena_size: 30 } }\n",
+     2, "mixture[0]", "holds no training overlay or mixture"},
+    {"mixture_in_overlay.pbtxt",
+     "arena_size: 20\n"
+     "training { mixture { arena_size: 30 } }\n",
+     2, "training.mixture", "give the mixture in the scenario"},
     {"comm_radius.pbtxt",
      "arena_size: 20\n"
      "sensing {\n"
@@ -302,6 +324,35 @@ TEST(DrawWallsTest, OpeningsInRangeAndInsideTheArena) {
   EXPECT_EQ(fixed.size(), 4u);
   for (const BoxSpec& b : fixed) EXPECT_EQ(b.center.x, 15);
   EXPECT_FLOAT_EQ(fixed[0].size.y, 14.45f);  // y in [0, 14.45]
+}
+
+// Mixture members: the scenario as trained with each member merged in, repeated fields
+// appended, the training overlay applied first; none keeps the mixture.
+TEST(MixtureMembersTest, MergesEachMemberOntoTheTrainedScenario) {
+  Scenario s;
+  s.set_arena_size(40);
+  s.add_obstacles()->mutable_size()->set_x(1);
+  s.mutable_training()->mutable_agents()->set_count(7);
+  s.add_mixture();
+  Scenario& wide = *s.add_mixture();
+  wide.set_arena_size(60);
+  wide.add_obstacles()->mutable_size()->set_x(3);
+  EXPECT_EQ(MixtureMembers(s).size(), 2u);
+  const std::vector<Scenario> members = MixtureMembers(TrainingScenario(s));
+  ASSERT_EQ(members.size(), 2u);
+  EXPECT_EQ(members[0].arena_size(), 40);
+  EXPECT_EQ(members[1].arena_size(), 60);
+  ASSERT_EQ(members[1].obstacles_size(), 2);
+  EXPECT_EQ(members[1].obstacles(1).size().x(), 3);
+  for (const Scenario& m : members) {
+    EXPECT_EQ(m.agents().count(), 7);  // the overlay's
+    EXPECT_EQ(m.mixture_size(), 0);
+    EXPECT_FALSE(m.has_training());
+  }
+  Scenario plain;
+  plain.set_arena_size(40);
+  ASSERT_EQ(MixtureMembers(plain).size(), 1u);
+  EXPECT_EQ(MixtureMembers(plain)[0].SerializeAsString(), plain.SerializeAsString());
 }
 
 // Runs a shell command, returns its exit status and its stdout and stderr together.
