@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/machine.h"
@@ -199,6 +200,22 @@ void PrintRates(const Result& r, double peak) {
       100 * r.gemm_share);
 }
 
+// SAC with two ReLU layers of `width` (and an LSTM of `lstm`, 0 for none), batch 256, a
+// replay of one fragment, `steps` gradient steps owed by each fragment.
+swarm::TrainConfig SacConfig(int width, int lstm, int steps) {
+  swarm::TrainConfig c;
+  c.set_algorithm(swarm::SAC);
+  c.mutable_network()->add_hidden(width);
+  c.mutable_network()->add_hidden(width);
+  c.mutable_network()->set_activation(swarm::RELU);
+  c.mutable_network()->set_lstm_size(lstm);
+  c.set_batch_size(256);
+  c.set_buffer_size(kSamples);  // replay capacity: each fragment replaces the last
+  c.mutable_sac()->set_steps_per_update(kSamples / steps);
+  c.mutable_sac()->set_updates_per_step(1);
+  return c;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -246,28 +263,15 @@ int main(int argc, char** argv) {
     }
   }
 
+  if (o.only != "ppo")
+    std::printf("\nSAC   obs %d, act %d, ReLU, batch 256, gradient steps of SacTrainer::Update\n",
+                kObs, kAct);
   // SAC: section III.E's 2 x 64, Table 8's 2 x 256 and its customised 2 x 128 + LSTM 128
   // (16-step sequences, a batch of 16 of them).
-  struct SacCase {
-    std::vector<int> hidden;
-    int lstm;
-  };
-  for (const SacCase& k :
-       {SacCase{{64, 64}, 0}, SacCase{{256, 256}, 0}, SacCase{{128, 128}, 128}}) {
+  for (const auto& [hidden, lstm] : {std::pair{64, 0}, std::pair{256, 0}, std::pair{128, 128}}) {
     if (o.only == "ppo") break;
-    swarm::TrainConfig c;
-    c.set_algorithm(swarm::SAC);
-    for (int h : k.hidden) c.mutable_network()->add_hidden(h);
-    c.mutable_network()->set_activation(swarm::RELU);
-    c.mutable_network()->set_lstm_size(k.lstm);
-    c.set_batch_size(256);
-    c.set_buffer_size(kSamples);               // replay capacity: each fragment replaces the last
-    const int steps = k.lstm > 0 ? 128 : 512;  // gradient steps owed by each fragment
-    c.mutable_sac()->set_steps_per_update(kSamples / steps);
-    c.mutable_sac()->set_updates_per_step(1);
-    if (k.hidden[0] == 64)
-      std::printf("\nSAC   obs %d, act %d, ReLU, batch 256, gradient steps of SacTrainer::Update\n",
-                  kObs, kAct);
+    const int steps = lstm > 0 ? 128 : 512;  // gradient steps owed by each fragment
+    const swarm::TrainConfig c = SacConfig(hidden, lstm, steps);
     const Result r = Bench(c, steps, o);
     std::printf("  %-6s %.0f updates/s (%.0f us each, %.2f page faults)\n", Name(c).c_str(),
                 1 / r.update_seconds, r.update_seconds * 1e6, r.page_faults);

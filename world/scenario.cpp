@@ -360,8 +360,8 @@ std::vector<BoxSpec> DrawWalls(const Scenario& s, Rng* rng) {
     const float cy = centre(wy), cz = centre(wz);
     const float y0 = std::max(0.0f, cy - wy / 2), y1 = std::min(arena, cy + wy / 2);
     const float z0 = std::max(0.0f, cz - wz / 2), z1 = std::min(arena, cz + wz / 2);
-    for (const BoxSpec& b : WallWithOpening(x, w.thickness(), arena, y0, y1, z0, z1))
-      boxes.push_back(b);
+    const std::vector<BoxSpec> wall = WallWithOpening(x, w.thickness(), arena, y0, y1, z0, z1);
+    boxes.insert(boxes.end(), wall.begin(), wall.end());
   }
   return boxes;
 }
