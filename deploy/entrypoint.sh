@@ -6,10 +6,10 @@
 #   anything else       run as given (bash, swarm_learner --help, ...)
 # Settings (environment): SWARM_RUN (run id and DDS partition, default swarm), SWARM_RUN_DIR
 # (default /runs/$SWARM_RUN), SWARM_CONFIG, SWARM_SCENARIO (paths in the image or mounted),
-# SWARM_CONFIG_EXTRA (text-format lines appended to the config), SWARM_STEPS, SWARM_ENVS,
-# SWARM_STALL_S (healthcheck: seconds without progress that count as not working),
-# SWARM_LEARNER_HOST (the actors' DDS peer, default learner), CYCLONEDDS_URI (default: the
-# compose network configuration in the image).
+# SWARM_CONFIG_EXTRA (config fields in text format that replace the file's: swarm_learner
+# --set), SWARM_STEPS, SWARM_ENVS, SWARM_STALL_S (healthcheck: seconds without progress that
+# count as not working), SWARM_LEARNER_HOST (the actors' DDS peer, default learner),
+# CYCLONEDDS_URI (default: the compose network configuration in the image).
 set -euo pipefail
 
 run=${SWARM_RUN:-swarm}
@@ -50,17 +50,15 @@ case "$role" in
   learner)
     rm -f /tmp/swarm-health-*  # a restarted container starts its progress record afresh
     mkdir -p "$run_dir"
-    config=${SWARM_CONFIG:-configs/ppo.pbtxt}
-    if [ -n "${SWARM_CONFIG_EXTRA:-}" ]; then
-      { cat "$config"; printf '%s\n' "$SWARM_CONFIG_EXTRA"; } > /tmp/swarm-config.pbtxt
-      config=/tmp/swarm-config.pbtxt
-    fi
+    # SWARM_CONFIG_EXTRA: config fields that replace the file's (swarm_learner --set).
+    set_extra=()
+    [ -z "${SWARM_CONFIG_EXTRA:-}" ] || set_extra=(--set "$SWARM_CONFIG_EXTRA")
     resume=()
     if compgen -G "$run_dir/ckpt-*.pb" > /dev/null; then
       resume=(--resume)
       echo "swarm-entrypoint: checkpoints in $run_dir: resuming" >&2
     fi
-    exec swarm_learner --config "$config" \
+    exec swarm_learner --config "${SWARM_CONFIG:-configs/ppo.pbtxt}" "${set_extra[@]}" \
       --scenario "${SWARM_SCENARIO:-scenarios/exp1a_formation.pbtxt}" \
       --run-dir "$run_dir" --run "$run" --steps "${SWARM_STEPS:-20000000}" "${resume[@]}" "$@"
     ;;

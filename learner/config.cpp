@@ -2,8 +2,20 @@
 
 namespace swarm {
 
-TrainConfig LoadTrainConfig(const std::string& path) {
-  return LoadValidated<TrainConfig>(path, ValidateTrainConfig);
+TrainConfig LoadTrainConfig(const std::string& path, const std::vector<std::string>& sets) {
+  TrainConfig config = LoadValidated<TrainConfig>(path, ValidateTrainConfig);
+  for (const std::string& text : sets) {
+    TrainConfig fields;
+    TextProtoFile::Parse(path + " --set", text, &fields);
+    if (fields.network().hidden_size() > 0) config.mutable_network()->clear_hidden();
+    config.MergeFrom(fields);
+    try {
+      ValidateTrainConfig(config, nullptr);
+    } catch (const ConfigError& e) {
+      throw ConfigError(path + " with --set '" + text + "': " + e.what());
+    }
+  }
+  return config;
 }
 
 void ValidateTrainConfig(const TrainConfig& c, const TextProtoFile* file) {

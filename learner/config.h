@@ -2,14 +2,19 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "common/text_proto.h"
 #include "idl/train_config.pb.h"
 
 namespace swarm {
 
-// Reads and validates a config; throws ConfigError "FILE:LINE: FIELD: REASON".
-TrainConfig LoadTrainConfig(const std::string& path);
+// Reads a config, merges each of `sets` (config fields in protobuf text format, as
+// swarm_learner --set takes them) into it in order, and validates the result; throws
+// ConfigError "FILE:LINE: FIELD: REASON", or "FILE with --set 'TEXT': FIELD: REASON" for a
+// value a --set brought. A --set's field replaces the file's; a list (network.hidden) given
+// in a --set replaces the file's list.
+TrainConfig LoadTrainConfig(const std::string& path, const std::vector<std::string>& sets = {});
 
 // Checks ranges. `file` (may be null) supplies line numbers for messages.
 void ValidateTrainConfig(const TrainConfig& config, const TextProtoFile* file);

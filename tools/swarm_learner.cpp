@@ -9,6 +9,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "actor/local_actors.h"
 #include "common/allocator.h"
@@ -37,6 +38,10 @@ same --run) send; with --local-actors the actors are threads of this process.
   --steps T           stop after T agent-steps (default: the config's total_steps)
   --resume            continue from the newest checkpoint in the run directory
   --seed S            seed (default: the config's)
+  --set TEXT          config fields in protobuf text format that replace the file's, e.g.
+                      --set 'buffer_size: 10240' or --set 'ppo { epochs: 2 }' (repeatable,
+                      in order; a list such as network.hidden replaces the file's; the
+                      result is checked as a config file is)
   --log-level LEVEL   trace, debug, info (default), warn, error or off
   --quiet             warnings and errors only (--log-level warn)
   --help              this text
@@ -50,7 +55,8 @@ void OnSignal(int) { g_stop = true; }
 
 struct Options {
   std::string config, scenario, run;
-  int local_actors = 0;  // 0: DDS
+  std::vector<std::string> set;  // --set texts, in order
+  int local_actors = 0;          // 0: DDS
   int domain = 0;
   int64_t steps = -1;  // -1: the config's total_steps
   bool has_seed = false;
@@ -89,6 +95,8 @@ Options Parse(int argc, char** argv) {
     } else if (arg == "--seed") {
       o.seed = args.Number();
       o.has_seed = true;
+    } else if (arg == "--set") {
+      o.set.push_back(args.Value());
     } else if (arg == "--resume") {
       o.learner.resume = true;
     } else if (arg == "--quiet") {
@@ -156,7 +164,7 @@ int main(int argc, char** argv) {
   swarm::TrainConfig config;
   swarm::Scenario scenario;
   try {
-    config = swarm::LoadTrainConfig(opt.config);
+    config = swarm::LoadTrainConfig(opt.config, opt.set);
     scenario = swarm::LoadScenario(opt.scenario);
   } catch (const swarm::ConfigError& e) {
     spdlog::error("{}", e.what());

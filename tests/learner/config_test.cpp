@@ -92,5 +92,35 @@ TEST(TrainConfig, OutOfRangeFieldsNameLineAndField) {
   }
 }
 
+// swarm_learner --set: fields replace the file's, a list replaces the file's list, and a
+// value out of range or a field that does not exist is refused naming the --set.
+TEST(TrainConfig, SetReplacesFieldsAndIsChecked) {
+  const std::string path = std::string(SWARM_SOURCE_DIR) + "/configs/ppo_fast.pbtxt";
+  const TrainConfig base = LoadTrainConfig(path);
+  const TrainConfig c = LoadTrainConfig(
+      path, {"buffer_size: 10240", "network { hidden: [128, 128, 128] }", "ppo { epochs: 2 }"});
+  EXPECT_EQ(c.buffer_size(), 10240);
+  EXPECT_NE(base.buffer_size(), 10240);
+  ASSERT_EQ(c.network().hidden_size(), 3);
+  EXPECT_EQ(c.network().hidden(0), 128);
+  EXPECT_EQ(c.ppo().epochs(), 2);
+  EXPECT_FLOAT_EQ(c.ppo().clip(), base.ppo().clip());  // untouched fields stay the file's
+  EXPECT_EQ(c.batch_size(), base.batch_size());
+  auto error = [&](const std::string& text) {
+    try {
+      LoadTrainConfig(path, {text});
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string range = error("ppo { clip: 5 }");
+  EXPECT_NE(range.find("with --set 'ppo { clip: 5 }'"), std::string::npos) << range;
+  EXPECT_NE(range.find("ppo.clip"), std::string::npos) << range;
+  const std::string unknown = error("bufer_size: 3");
+  EXPECT_NE(unknown.find("--set"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("bufer_size"), std::string::npos) << unknown;
+}
+
 }  // namespace
 }  // namespace swarm
