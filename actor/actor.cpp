@@ -138,6 +138,7 @@ void Actor::Run(const std::atomic<bool>& stop) {
     policy = NextPolicy(std::move(policy), sequence == 0, &on_version);
     if (!policy) return;
     Fragment f;
+    env_->SetProgress(policy->progress);
     Collect(*policy, FragmentSteps(config_, env_->total_agents(), policy->fragment_samples),
             sequence++, stop, &f);
     policy_version_ = policy->version;

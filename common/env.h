@@ -27,6 +27,9 @@ class VectorEnv {
   // observations before the reset (same layout as observations()). Episodes end only at a
   // time limit, so learners bootstrap from these.
   virtual std::span<const float> final_observations() const = 0;
+  // How far training has come (PolicySnapshot::progress, 0-1): environments whose next
+  // episodes depend on it (a training mixture with stages, world/batch.h) draw them by it.
+  virtual void SetProgress(float /*progress*/) {}
 };
 
 }  // namespace swarm

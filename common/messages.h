@@ -45,6 +45,9 @@ struct PolicySnapshot {
   // Agent-steps the learner asks of each actor's next fragments (0: a whole buffer): its
   // buffer shared among the actors, so that every update draws on all of them.
   int64_t fragment_samples = 0;
+  // How far the run has come: the learner's agent-steps over the steps it trains for, 0-1.
+  // Training mixtures with stages (Scenario.from_progress) pick their members by it.
+  float progress = 0;
   std::vector<float> weights;
   std::vector<float> obs_mean, obs_inv_std;  // empty: no normalisation
 };

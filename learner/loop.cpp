@@ -126,6 +126,10 @@ void LearnerLoop::Publish() {
                                                   : opt_.sync_actors);
   std::shared_ptr<PolicySnapshot> s = trainer_.Snapshot();
   s->fragment_samples = (config_.buffer_size() + actors - 1) / actors;
+  s->progress = opt_.steps > 0
+                    ? static_cast<float>(std::min(
+                          1.0, static_cast<double>(steps_) / static_cast<double>(opt_.steps)))
+                    : 0.0f;
   channel_.PublishPolicy(std::move(s));
 }
 

@@ -9,13 +9,16 @@ namespace swarm {
 WorldBatch::WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed)
     : seed_(seed),
       members_(MixtureMembers(scenario)),
+      stage_(MixtureStage(members_, 0)),
       slots_(num_worlds),
       rng_(seed ^ 0x6d6978ULL) {
   const int m = static_cast<int>(members_.size());
+  if (stage_.empty())  // not validated (ValidateScenario refuses a mixture with a gap): all
+    for (int i = 0; i < m; ++i) stage_.push_back(i);
   for (int w = 0; w < num_worlds; ++w) {
     Slot& slot = slots_[w];
     slot.copies.resize(m);
-    slot.member = w % m;
+    slot.member = stage_[w % stage_.size()];
     slot.copies[slot.member] = std::make_unique<World>(
         members_[slot.member], seed + static_cast<uint64_t>(w + num_worlds * slot.member));
   }
@@ -30,10 +33,27 @@ WorldBatch::WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed)
                                                     static_cast<size_t>(agents_) * obs_size_));
 }
 
+void WorldBatch::SetProgress(float progress) {
+  if (progress == progress_) return;
+  progress_ = progress;
+  std::vector<int> stage = MixtureStage(members_, progress);
+  if (stage.empty()) return;  // a validated mixture always has one
+  stage_ = std::move(stage);
+  // A world that has not stepped in its episode yet (all of them when an actor joins a run
+  // midway) starts it in this stage.
+  for (int w = 0; w < num_worlds(); ++w)
+    if (world(w).step() == 0 &&
+        std::find(stage_.begin(), stage_.end(), member(w)) == stage_.end()) {
+      NextEpisode(w);
+      const size_t rows = static_cast<size_t>(agents_) * obs_size_;
+      world(w).Observe(std::span<float>(obs_).subspan(w * rows, rows));
+    }
+}
+
 void WorldBatch::NextEpisode(int w) {
   Slot& slot = slots_[w];
-  const int m = static_cast<int>(members_.size());
-  if (m > 1) slot.member = static_cast<int>(rng_.Below(m));
+  const int n = static_cast<int>(stage_.size());
+  slot.member = n > 1 ? stage_[rng_.Below(n)] : stage_[0];
   std::unique_ptr<World>& copy = slot.copies[slot.member];
   if (copy == nullptr) {  // built already reset
     copy = std::make_unique<World>(members_[slot.member],

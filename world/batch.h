@@ -18,10 +18,11 @@ namespace swarm {
 class WorldBatch : public VectorEnv {
  public:
   // World w is seeded with seed + w (EnvPool's convention). With a training mixture
-  // (Scenario.mixture, MixtureMembers in world/scenario.h), world w starts in member
-  // w mod M and draws its next member uniformly at every reset; its copy of member m is
-  // built the first time it is drawn, seeded with seed + w + num_worlds * m, and kept for
-  // its later episodes there.
+  // (Scenario.mixture, MixtureMembers in world/scenario.h), world w starts in the w-th
+  // member (mod their number) of those drawn at progress 0 and draws its next member
+  // uniformly, from those of the current progress (SetProgress; MixtureStage), at every
+  // reset; its copy of member m is built the first time it is drawn, seeded with
+  // seed + w + num_worlds * m, and kept for its later episodes there.
   WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed);
 
   int num_worlds() const override { return static_cast<int>(slots_.size()); }
@@ -39,6 +40,9 @@ class WorldBatch : public VectorEnv {
   // For a world whose episode ended in the last Step(): its agents' last observations
   // before the reset (same layout as observations(); other worlds' rows are stale).
   std::span<const float> final_observations() const override { return final_obs_; }
+  // The members drawn from the next reset on: those of this progress's stage. A world that
+  // has not stepped in its episode yet and flies a member outside it draws again now.
+  void SetProgress(float progress) override;
   // World w's current world, and the mixture member it flies (0 without a mixture).
   World& world(int w) { return *slots_[w].copies[slots_[w].member]; }
   const World& world(int w) const { return *slots_[w].copies[slots_[w].member]; }
@@ -56,6 +60,8 @@ class WorldBatch : public VectorEnv {
   int agents_ = 0, obs_size_ = 0;
   uint64_t seed_ = 0;
   std::vector<Scenario> members_;
+  float progress_ = 0;
+  std::vector<int> stage_;  // MixtureStage(members_, progress_)
   std::vector<Slot> slots_;
   Rng rng_;
   std::vector<float> obs_, final_obs_, rewards_;

@@ -269,6 +269,7 @@ void CheckFreeSpace(const Checker& c, const Scenario& s) {
 // the scenario `s` observes.
 void CheckTrained(const Checker& c, const std::string& path, const Scenario& s, Scenario trained) {
   trained.clear_mixture();  // each member is checked on its own
+  trained.clear_from_progress(), trained.clear_until_progress();  // CheckMixture's
   try {
     ValidateScenario(trained, nullptr);
   } catch (const ConfigError& e) {
@@ -286,6 +287,9 @@ void CheckTraining(const Checker& c, const Scenario& s) {
   if (s.training().has_training()) c.Fail("training.training", "a training overlay holds no other");
   if (s.training().mixture_size() > 0)
     c.Fail("training.mixture", "give the mixture in the scenario, not in its training overlay");
+  if (s.training().has_from_progress() || s.training().has_until_progress())
+    c.Fail(s.training().has_from_progress() ? "training.from_progress" : "training.until_progress",
+           "only a mixture member has a stage");
   CheckTrained(c, "training", s, TrainingScenario(s));
 }
 
@@ -304,6 +308,21 @@ void CheckMixture(const Checker& c, const Scenario& s) {
       c.Fail(path + ".agents.count", "must keep the " + std::to_string(count) +
                                          " agents (an actor's worlds step as one batch), got " +
                                          std::to_string(members[i].agents().count()));
+    c.InRange(path + ".from_progress", s.mixture(i).from_progress(), 0, 1);
+    c.InRange(path + ".until_progress", s.mixture(i).until_progress(), 0, 1);
+    if (!(s.mixture(i).from_progress() < s.mixture(i).until_progress()))
+      c.Fail(path + ".until_progress",
+             "must be above from_progress (" + Checker::Str(s.mixture(i).from_progress()) + ")");
+  }
+  // Some member at every progress: at 0 and wherever a stage ends.
+  if (MixtureStage(members, 0).empty())
+    c.Fail("mixture[0].from_progress", "no member is drawn at progress 0");
+  for (int i = 0; i < s.mixture_size(); ++i) {
+    const float end = s.mixture(i).until_progress();
+    if (end < 1 && MixtureStage(members, end).empty())
+      c.Fail("mixture[" + std::to_string(i) + "].until_progress",
+             "no member is drawn from progress " + Checker::Str(end) +
+                 " on (each member's [from_progress, until_progress))");
   }
 }
 
@@ -321,6 +340,9 @@ Scenario LoadScenario(const std::string& path) {
 
 void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   const Checker c(file);
+  if (s.has_from_progress() || s.has_until_progress())
+    c.Fail(s.has_from_progress() ? "from_progress" : "until_progress",
+           "only a mixture member has a stage");
   const float arena = s.arena_size();
   c.Positive("arena_size", arena);
   CheckPhysics(c, s.physics());
@@ -377,6 +399,18 @@ std::vector<Scenario> MixtureMembers(const Scenario& trained) {
     members.push_back(std::move(member));
   }
   return members;
+}
+
+std::vector<int> MixtureStage(const std::vector<Scenario>& members, float progress) {
+  std::vector<int> drawn;
+  for (int i = 0; i < static_cast<int>(members.size()); ++i)
+    if (members[i].from_progress() <= progress && progress < members[i].until_progress())
+      drawn.push_back(i);
+  // The end of the run (progress 1) is the last stage's.
+  if (drawn.empty() && progress >= 1)
+    for (int i = 0; i < static_cast<int>(members.size()); ++i)
+      if (members[i].until_progress() >= 1) drawn.push_back(i);
+  return drawn;
 }
 
 Scenario TrainingScenario(const Scenario& s) {

@@ -33,6 +33,10 @@ std::vector<BoxSpec> DrawWalls(const Scenario& scenario, Rng* rng);
 // or the scenario itself when it has none. None holds a mixture.
 std::vector<Scenario> MixtureMembers(const Scenario& trained);
 
+// The members (indices into MixtureMembers) drawn at `progress` (0-1): those whose
+// [from_progress, until_progress) holds it; at 1, those whose stage lasts to the end.
+std::vector<int> MixtureStage(const std::vector<Scenario>& members, float progress);
+
 // Voxel edge actually used: voxel_size, or arena_size / 50 when it is 0.
 float EffectiveVoxelSize(const Scenario& scenario);
 

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <span>
 #include <thread>
@@ -269,6 +270,7 @@ void DdsLearnerChannel::PublishPolicy(std::shared_ptr<const PolicySnapshot> poli
   w.version = policy->version;
   w.fragment_samples =
       static_cast<uint32_t>(std::clamp<int64_t>(policy->fragment_samples, 0, 1 << 30));
+  w.progress = policy->progress;
   Alias(&w.weights, policy->weights);
   Alias(&w.obs_mean, policy->obs_mean);
   Alias(&w.obs_inv_std, policy->obs_inv_std);
@@ -356,6 +358,10 @@ bool DdsActorChannel::PollWeights() {
                                              auto p = std::make_shared<PolicySnapshot>();
                                              p->version = w.version;
                                              p->fragment_samples = w.fragment_samples;
+                                             // NaN or out of range from a stray writer: 0-1.
+                                             p->progress = std::isfinite(w.progress)
+                                                               ? std::clamp(w.progress, 0.0f, 1.0f)
+                                                               : 0.0f;
                                              p->weights = Copy(w.weights);
                                              p->obs_mean = Copy(w.obs_mean);
                                              p->obs_inv_std = Copy(w.obs_inv_std);

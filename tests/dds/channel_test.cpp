@@ -105,6 +105,7 @@ TEST(DdsChannel, RunSpecWeightsAndTrajectoriesCross) {
   policy->obs_mean = {0.5f};
   policy->obs_inv_std = {2};
   policy->fragment_samples = 777;
+  policy->progress = 0.25f;
   learner.PublishPolicy(policy);
   // The actor starts after both were published: transient-local gives it the latest.
   DdsActorChannel actor(run, 4242);
@@ -119,6 +120,7 @@ TEST(DdsChannel, RunSpecWeightsAndTrajectoriesCross) {
   EXPECT_EQ(w->weights, policy->weights);
   EXPECT_EQ(w->obs_inv_std, policy->obs_inv_std);
   EXPECT_EQ(w->fragment_samples, 777);
+  EXPECT_FLOAT_EQ(w->progress, 0.25f);
   // A fragment crosses whole, numbered by the channel.
   const Fragment big = Sample();
   ASSERT_TRUE(actor.Publish(big));

@@ -8,6 +8,8 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -85,6 +87,10 @@ class FakeActors {
         for (int64_t v = 0; !stop_; ++v) {
           const auto p = channel_->WaitPolicy(v);
           if (!p) return;
+          {
+            std::lock_guard<std::mutex> lock(mutex_);
+            seen[p->version] = p->progress;
+          }
           if (send_bad_ && v == 1) {
             Fragment bad = Make(id, sequence++, p->version);
             bad.rewards[0] = std::nanf("");
@@ -109,6 +115,10 @@ class FakeActors {
   int per_version_;
   std::atomic<bool> stop_{false};
   std::vector<std::thread> threads_;
+  std::mutex mutex_;
+
+ public:
+  std::map<int64_t, float> seen;  // each policy version an actor took: its progress
 };
 
 LearnerOptions Options(FakeActors* actors, int64_t steps, const std::string& dir) {
@@ -154,6 +164,10 @@ TEST(LearnerLoop, UpdatesOnceABufferIsInAndCountsWhatItRejects) {
   EXPECT_EQ(r.rejected, want);
   EXPECT_EQ(log.Count(spdlog::level::warn, "non-finite"), 1);
   EXPECT_EQ(r.weights, std::vector<float>{5.0f});
+  // Each policy carries the run's progress: 20 of the 100 agent-steps per version.
+  ASSERT_FALSE(actors.seen.empty());
+  for (const auto& [version, progress] : actors.seen)
+    EXPECT_FLOAT_EQ(progress, 0.2f * static_cast<float>(version)) << "version " << version;
   // The run directory: a header and one row per update, the status, the checkpoints.
   const std::string csv = Slurp(dir / "metrics.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 6);

@@ -154,6 +154,49 @@ TEST(WorldBatch, MixtureWorldsDrawTheirMemberAtEachReset) {
   EXPECT_GT(returns, 10);
 }
 
+// A mixture with stages: the worlds fly the first stage's member until the progress passes
+// its end, and from their next reset only the second's.
+TEST(WorldBatch, MixtureStagesFollowTheRunsProgress) {
+  Scenario s = Busy(10);
+  s.add_mixture()->set_until_progress(0.5f);
+  Scenario* late = s.add_mixture();
+  late->set_arena_size(50);
+  late->set_from_progress(0.5f);
+  ValidateScenario(s, nullptr);
+  WorldBatch batch(s, 3, 5);
+  std::vector<float> actions(3 * batch.total_agents(), 0.2f);
+  auto episodes = [&](int steps) {
+    std::vector<int> members;
+    for (int i = 0; i < steps; ++i) {
+      batch.Step(actions);
+      for (int w = 0; w < batch.num_worlds(); ++w)
+        if (batch.dones()[w]) members.push_back(batch.member(w));
+    }
+    return members;
+  };
+  for (int w = 0; w < 3; ++w) EXPECT_EQ(batch.member(w), 0);
+  batch.SetProgress(0.4f);
+  const std::vector<int> early = episodes(100);
+  ASSERT_EQ(early.size(), 30u);  // 10-step episodes
+  EXPECT_EQ(std::count(early.begin(), early.end(), 0), 30);
+  batch.SetProgress(0.5f);
+  const std::vector<int> later = episodes(100);
+  ASSERT_EQ(later.size(), 30u);
+  EXPECT_EQ(std::count(later.begin(), later.end(), 1), 30);
+  for (int w = 0; w < 3; ++w) EXPECT_EQ(batch.world(w).scenario().arena_size(), 50);
+  batch.SetProgress(1.0f);  // the end of the run is the last stage's
+  const std::vector<int> end = episodes(20);
+  EXPECT_EQ(std::count(end.begin(), end.end(), 1), static_cast<long>(end.size()));
+  // An actor that joins late: its worlds, not stepped yet, start in the late stage at once.
+  WorldBatch joined(s, 3, 6);
+  joined.SetProgress(0.8f);
+  for (int w = 0; w < 3; ++w) {
+    EXPECT_EQ(joined.member(w), 1);
+    EXPECT_EQ(joined.world(w).scenario().arena_size(), 50);
+  }
+  for (float x : joined.observations()) ASSERT_TRUE(std::isfinite(x));
+}
+
 TEST(WorldBatch, StepLoopDoesNotAllocate) {
   for (const Scenario& scenario :
        {Busy(100000), Windy(Islands::DECENTRALISED), Windy(Islands::CENTRAL)}) {

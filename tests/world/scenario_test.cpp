@@ -155,6 +155,20 @@ const BadFile kBadFiles[] = {
      "arena_size: 20\n"
      "mixture { training { arena_size: 30 } }\n",
      2, "mixture[0]", "holds no training overlay or mixture"},
+    {"mixture_stage_gap.pbtxt",
+     "arena_size: 20\n"
+     "mixture { until_progress: 0.5 }\n"
+     "mixture { from_progress: 0.6 }\n",
+     2, "mixture[0].until_progress", "no member is drawn from progress 0.5 on"},
+    {"mixture_stage_reversed.pbtxt",
+     "arena_size: 20\n"
+     "mixture { }\n"
+     "mixture { from_progress: 0.6 until_progress: 0.4 }\n",
+     3, "mixture[1].until_progress", "must be above from_progress (0.6)"},
+    {"stage_outside_mixture.pbtxt",
+     "arena_size: 20\n"
+     "from_progress: 0.5\n",
+     2, "from_progress", "only a mixture member has a stage"},
     {"mixture_in_overlay.pbtxt",
      "arena_size: 20\n"
      "training { mixture { arena_size: 30 } }\n",
