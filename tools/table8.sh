@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # tools/table8.sh [options]: the paper's Table 8 and Fig. 17. Trains PPO (2 x 64), TPPO
 # (2 x 128), C-PPO (3 x 128 + LSTM), SAC (2 x 256) and C-SAC (2 x 128 + LSTM), the paper's
-# layer counts and widths with Tables 5 and 6's hyperparameters, on one scenario with the
-# same agent-step budget and several training seeds each, every run through `./swarm train`
-# (a learner and actor processes on loopback DDS); then flies each run's last checkpoint
-# with swarm_eval (deterministic actions, 5 evaluation seeds).
+# layer counts and widths with Tables 5 and 6's hyperparameters and the experiments' raw
+# observations, on one scenario with the same agent-step budget and several training seeds
+# each, every run through `./swarm train` (a learner and actor processes on loopback DDS);
+# then flies each run's last checkpoint with swarm_eval (deterministic actions, 5 evaluation
+# seeds).
 #
 #   --steps N        agent-steps per run (default 1000000)
 #   --seeds "S..."   training seeds, the learner's --seed (default "1 2 3"; the actors
@@ -33,7 +34,7 @@ while [ $# -gt 0 ]; do
     --scenario) scenario="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --build) build="$2"; shift 2 ;;
-    -h|--help) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "table8: unknown option $1 (--help lists them)" >&2; exit 2 ;;
   esac
 done
@@ -62,6 +63,9 @@ config() {
   else
     cp "$root/configs/$base.pbtxt" "$file"
   fi
+  # The experiments' raw observations (docs/paper-mapping.md, "Learning the experiments"):
+  # normalised ones stalled every obstacle scenario under PPO (docs/results.md).
+  grep -q normalize_observations "$file" || echo "normalize_observations: false" >> "$file"
   echo "$file"
 }
 
@@ -131,13 +135,16 @@ awk -F'\t' -v steps="$steps" -v scen="$(basename "$scenario" .pbtxt)" '
 cat "$out/table8.md"
 
 if command -v gnuplot > /dev/null; then
-  plot="" colour=0
+  plot=""
   for algo in $algos; do
-    colour=$((colour + 1))
+    case "$algo" in  # one colour each, far apart (ColorBrewer's Dark2)
+      ppo) colour="#1b9e77" ;; tppo) colour="#7570b3" ;; cppo) colour="#66a61e" ;;
+      sac) colour="#d95f02" ;; *) colour="#e7298a" ;;
+    esac
     for seed in $seeds; do
       sep=${plot:+, }
       title="notitle"; [ "$seed" = "$(echo $seeds | cut -d' ' -f1)" ] && title="title '$algo'"
-      plot="$plot$sep'$out/$algo-s$seed/metrics.csv' using 1:2 with lines lc $colour $title"
+      plot="$plot$sep'$out/$algo-s$seed/metrics.csv' using 1:2 with lines lw 2 lc rgb '$colour' $title"
     done
   done
   gnuplot -e "set terminal pngcairo size 900,560 noenhanced; set output '$out/table8.png';
