@@ -1,6 +1,6 @@
 // The DDS channel in one process over the built-in loopback configuration: fragments cut
-// into parts and put together again, RunSpec, weights and trajectories across, and runs in
-// other partitions unseen.
+// into parts and put together again, RunSpec, weights and trajectories across, runs in
+// other partitions unseen, and a foreign writer's progress kept in range.
 #include "common/dds/channel.h"
 
 #include <gtest/gtest.h>
@@ -8,8 +8,12 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <thread>
+
+#include "common/dds/dds.h"
+#include "idl/swarm.h"
 
 namespace swarm {
 namespace {
@@ -161,6 +165,30 @@ TEST(DdsChannel, AnotherRunsPartitionIsNotSeen) {
   EXPECT_FALSE(actor.WaitRunSpec(&got, stop));  // run a's spec never reaches run b
   timer.join();
   EXPECT_FALSE(actor.LearnerPresent());
+}
+
+// Weights from a writer that is not the learner, with a progress outside 0-1 or NaN: the
+// actor reads a progress in range (0 for NaN), never the value as sent.
+TEST(DdsChannel, AForeignProgressIsClampedToZeroToOne) {
+  unsetenv("CYCLONEDDS_URI");
+  const std::string run = "progress-test-" + std::to_string(::getpid());
+  dds::Participant p;
+  const dds::Endpoint w = dds::MakeWriter(p, &swarm_wire_PolicyWeights_desc, "swarm_PolicyWeights",
+                                          PartitionOf(run), dds::TopicQos::kLatest);
+  DdsActorChannel actor(run, 77);
+  const float sent[] = {std::nanf(""), 5.0f, -2.0f, 0.5f};
+  const float want[] = {0.0f, 1.0f, 0.0f, 0.5f};
+  for (int i = 0; i < 4; ++i) {
+    swarm_wire_PolicyWeights m{};
+    m.run_id = const_cast<char*>(run.c_str());
+    m.version = i + 1;
+    m.progress = sent[i];
+    dds::Check(dds_write(w.entity.get(), &m), "dds_write");
+    const auto got = actor.WaitPolicy(i + 1, std::chrono::seconds(5));
+    ASSERT_TRUE(got) << "version " << i + 1;
+    EXPECT_EQ(got->version, i + 1);
+    EXPECT_FLOAT_EQ(got->progress, want[i]) << "sent " << sent[i];
+  }
 }
 
 }  // namespace
