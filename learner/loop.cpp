@@ -51,8 +51,7 @@ class LearnerLoop {
       if (!channel_.Take(&f, std::chrono::milliseconds(200))) continue;
       if (intake_.Check(f, trainer_.version()) != Rejection::kNone) continue;
       if (!Accept(std::move(f))) continue;
-      const UpdateStats u =
-          trainer_.Update(std::min(1.0, static_cast<double>(steps_) / opt_.steps));
+      const UpdateStats u = trainer_.Update(Progress());
       Publish();
       Logged(u);
       if (log_->files() && trainer_.updates() % config_.checkpoint_every() == 0) Checkpoint();
@@ -74,6 +73,10 @@ class LearnerLoop {
   std::map<std::string, int64_t> Rejected() const;
   LearnerResult Finish();
   double Elapsed() const { return Seconds(Clock::now() - start_); }
+  // The run's progress, 0-1: what the schedules and the mixture stages go by.
+  double Progress() const {
+    return opt_.steps > 0 ? std::min(1.0, static_cast<double>(steps_) / opt_.steps) : 0.0;
+  }
 
   const TrainConfig& config_;
   const Scenario& scenario_;
@@ -126,10 +129,7 @@ void LearnerLoop::Publish() {
                                                   : opt_.sync_actors);
   std::shared_ptr<PolicySnapshot> s = trainer_.Snapshot();
   s->fragment_samples = (config_.buffer_size() + actors - 1) / actors;
-  s->progress = opt_.steps > 0
-                    ? static_cast<float>(std::min(
-                          1.0, static_cast<double>(steps_) / static_cast<double>(opt_.steps)))
-                    : 0.0f;
+  s->progress = static_cast<float>(Progress());
   channel_.PublishPolicy(std::move(s));
 }
 

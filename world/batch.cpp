@@ -19,8 +19,7 @@ WorldBatch::WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed)
     Slot& slot = slots_[w];
     slot.copies.resize(m);
     slot.member = stage_[w % stage_.size()];
-    slot.copies[slot.member] = std::make_unique<World>(
-        members_[slot.member], seed + static_cast<uint64_t>(w + num_worlds * slot.member));
+    slot.copies[slot.member] = Build(w, slot.member);
   }
   agents_ = slots_.empty() ? 0 : world(0).num_agents();
   obs_size_ = slots_.empty() ? 0 : world(0).obs_size();
@@ -28,9 +27,16 @@ WorldBatch::WorldBatch(const Scenario& scenario, int num_worlds, uint64_t seed)
   final_obs_.assign(obs_.size(), 0.0f);
   rewards_.assign(total_agents(), 0.0f);
   dones_.assign(num_worlds, 0);
-  for (int w = 0; w < num_worlds; ++w)
-    world(w).Observe(std::span<float>(obs_).subspan(static_cast<size_t>(w) * agents_ * obs_size_,
-                                                    static_cast<size_t>(agents_) * obs_size_));
+  for (int w = 0; w < num_worlds; ++w) world(w).Observe(ObsOf(w));
+}
+
+std::unique_ptr<World> WorldBatch::Build(int w, int m) const {
+  return std::make_unique<World>(members_[m], seed_ + static_cast<uint64_t>(w + num_worlds() * m));
+}
+
+std::span<float> WorldBatch::ObsOf(int w) {
+  const size_t rows = static_cast<size_t>(agents_) * obs_size_;
+  return std::span<float>(obs_).subspan(static_cast<size_t>(w) * rows, rows);
 }
 
 void WorldBatch::SetProgress(float progress) {
@@ -45,8 +51,7 @@ void WorldBatch::SetProgress(float progress) {
     if (world(w).step() == 0 &&
         std::find(stage_.begin(), stage_.end(), member(w)) == stage_.end()) {
       NextEpisode(w);
-      const size_t rows = static_cast<size_t>(agents_) * obs_size_;
-      world(w).Observe(std::span<float>(obs_).subspan(w * rows, rows));
+      world(w).Observe(ObsOf(w));
     }
 }
 
@@ -56,8 +61,7 @@ void WorldBatch::NextEpisode(int w) {
   slot.member = n > 1 ? stage_[rng_.Below(n)] : stage_[0];
   std::unique_ptr<World>& copy = slot.copies[slot.member];
   if (copy == nullptr) {  // built already reset
-    copy = std::make_unique<World>(members_[slot.member],
-                                   seed_ + static_cast<uint64_t>(w + num_worlds() * slot.member));
+    copy = Build(w, slot.member);
   } else {
     copy->Reset();
   }
@@ -66,8 +70,7 @@ void WorldBatch::NextEpisode(int w) {
 void WorldBatch::Step(std::span<const float> actions) {
   const size_t rows = static_cast<size_t>(agents_);
   for (int w = 0; w < num_worlds(); ++w) {
-    const std::span<float> obs =
-        std::span<float>(obs_).subspan(w * rows * obs_size_, rows * obs_size_);
+    const std::span<float> obs = ObsOf(w);
     const bool done = world(w).Step(actions.subspan(w * rows * 3, rows * 3), obs,
                                     std::span<float>(rewards_).subspan(w * rows, rows));
     dones_[w] = done;

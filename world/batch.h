@@ -56,6 +56,10 @@ class WorldBatch : public VectorEnv {
   };
   // Ends world w's episode: the next member's world, reset.
   void NextEpisode(int w);
+  // World w's copy of member m, new (already reset), seeded seed + w + num_worlds * m.
+  std::unique_ptr<World> Build(int w, int m) const;
+  // World w's rows of the observation matrix.
+  std::span<float> ObsOf(int w);
 
   int agents_ = 0, obs_size_ = 0;
   uint64_t seed_ = 0;

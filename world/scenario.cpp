@@ -265,6 +265,14 @@ void CheckFreeSpace(const Checker& c, const Scenario& s) {
                                Checker::Str(free_volume));
 }
 
+// A stage (from_progress, until_progress) where only a mixture member may have one; `prefix`
+// names where `s` sits ("" or "training.").
+void CheckNoStage(const Checker& c, const std::string& prefix, const Scenario& s) {
+  if (s.has_from_progress() || s.has_until_progress())
+    c.Fail(prefix + (s.has_from_progress() ? "from_progress" : "until_progress"),
+           "only a mixture member has a stage");
+}
+
 // `trained`, what training flies as `path` makes it, must itself be valid and observe what
 // the scenario `s` observes.
 void CheckTrained(const Checker& c, const std::string& path, const Scenario& s, Scenario trained) {
@@ -287,9 +295,7 @@ void CheckTraining(const Checker& c, const Scenario& s) {
   if (s.training().has_training()) c.Fail("training.training", "a training overlay holds no other");
   if (s.training().mixture_size() > 0)
     c.Fail("training.mixture", "give the mixture in the scenario, not in its training overlay");
-  if (s.training().has_from_progress() || s.training().has_until_progress())
-    c.Fail(s.training().has_from_progress() ? "training.from_progress" : "training.until_progress",
-           "only a mixture member has a stage");
+  CheckNoStage(c, "training.", s.training());
   CheckTrained(c, "training", s, TrainingScenario(s));
 }
 
@@ -340,9 +346,7 @@ Scenario LoadScenario(const std::string& path) {
 
 void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   const Checker c(file);
-  if (s.has_from_progress() || s.has_until_progress())
-    c.Fail(s.has_from_progress() ? "from_progress" : "until_progress",
-           "only a mixture member has a stage");
+  CheckNoStage(c, "", s);
   const float arena = s.arena_size();
   c.Positive("arena_size", arena);
   CheckPhysics(c, s.physics());
