@@ -363,6 +363,8 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   CheckIslands(c, s.islands(), s.agents().count());
   c.NonNegative("rewards.multi_swarm_weight", s.rewards().multi_swarm_weight());
   c.InRange("rewards.safety_range", s.rewards().safety_range(), 0, s.sensing().sensor_range());
+  c.InRange("rewards.closing_weight", s.rewards().closing_weight(), 0, 100);
+  c.Positive("rewards.closing_horizon", s.rewards().closing_horizon());
   CheckFreeSpace(c, s);
   if (s.has_training()) CheckTraining(c, s);
   if (s.mixture_size() > 0) CheckMixture(c, s);

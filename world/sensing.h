@@ -3,6 +3,7 @@
 // docs/paper-mapping.md.
 #pragma once
 
+#include <algorithm>
 #include <span>
 #include <vector>
 
@@ -58,6 +59,26 @@ inline float NavigationReward(float b, const RewardParams& p) {
 // (-1 there too if it is too close to its target).
 float OrganisationReward(std::span<const Vec3f> positions, int self, const RewardParams& p,
                          const Vec3f* target = nullptr);
+
+// Not in the paper: the danger of closing in on an obstacle that the ToF rays see. For each
+// ray j with a reading tof[j] > 0 (Eq. 3 with range `range`) the drone's surface is
+// (1 - tof[j]) * range - radius from the hit along unit direction dirs[j]; moving at
+// velocity v, the time to contact is that gap over v . dirs[j]. The danger is the largest
+// over the rays of 1 - time / horizon, in [0, 1]: 1 in contact, 0 when no ray closes in
+// within `horizon` seconds.
+inline float ClosingDanger(std::span<const float> tof, std::span<const Vec3f> dirs, float range,
+                           const Vec3f& v, float radius, float horizon) {
+  float danger = 0;
+  for (size_t j = 0; j < tof.size(); ++j) {
+    if (tof[j] <= 0) continue;
+    const float gap = std::max(0.0f, (1.0f - tof[j]) * range - radius);
+    const float closing = Dot(v, dirs[j]);
+    if (gap <= 0) return 1.0f;
+    if (closing <= 0) continue;
+    danger = std::max(danger, 1.0f - std::min(1.0f, gap / (closing * horizon)));
+  }
+  return danger;
+}
 
 // Eq. 7: safety reward from the sum of the J ToF readings of obstacles.
 inline float SafetyRewardOfSum(float sum) { return 1.0f - PaperSigmoid(sum); }

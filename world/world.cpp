@@ -598,6 +598,12 @@ void World::ComputeRewards() {
         w.target_safe_distance() ? &state_.target_pos[state_.agent_target[a]] : nullptr);
     // The arena's walls are seen but not paid for here: leaving costs out_of_arena_penalty.
     state_.terms.safety[a] = SafetyRewardOfSum(state_.obstacle_tof_sum[a]);
+    if (w.closing_weight() > 0)
+      state_.terms.closing[a] =
+          ClosingDanger(std::span<const float>(state_.tof)
+                            .subspan(static_cast<size_t>(a) * model_.tof_count, model_.tof_count),
+                        tof_sensors_.directions(), tof_sensors_.range(), state_.agent_vel[a],
+                        model_.radius, w.closing_horizon());
     state_.terms.swarm[a] = w.navigation_weight() * state_.terms.navigation[a] +
                             w.organisation_weight() * state_.terms.organisation[a] +
                             w.safety_weight() * state_.terms.safety[a];
@@ -703,7 +709,7 @@ bool World::Step(std::span<const float> actions, std::span<float> obs, std::span
   UpdateSurroundStreak();
   for (int a = 0; a < model_.num_agents; ++a)
     rewards[a] = state_.terms.swarm[a] + model_.multi_swarm_weight * state_.terms.multi_swarm +
-                 state_.terms.penalty[a];
+                 state_.terms.penalty[a] - w.closing_weight() * state_.terms.closing[a];
   Observe(obs);
   return state_.step >= model_.scenario.episode_steps();
 }

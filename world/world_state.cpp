@@ -31,8 +31,8 @@ WorldState::WorldState(const WorldModel& model, uint64_t seed)
     for (int i = 0; i < model.num_targets; ++i)
       nav_fields[i].Prepare(grid), cost_fields[i].Prepare(cost_grid);
   islands.Reset(model.num_agents, model.num_targets);
-  for (auto* v :
-       {&terms.navigation, &terms.organisation, &terms.safety, &terms.swarm, &terms.penalty})
+  for (auto* v : {&terms.navigation, &terms.organisation, &terms.safety, &terms.swarm,
+                  &terms.penalty, &terms.closing})
     v->assign(model.num_agents, 0);
 }
 

@@ -23,6 +23,7 @@ struct RewardTerms {
   std::vector<float> safety;        // Rs, Eq. 7
   std::vector<float> swarm;         // RS, Eq. 8 (weighted)
   std::vector<float> penalty;       // collisions and exits
+  std::vector<float> closing;       // ClosingDanger, not in the paper (rewards.closing_weight)
   float multi_swarm = 0;            // Rms, Eq. 9
 };
 

@@ -74,6 +74,17 @@ const BadFile kBadFiles[] = {
      "  radius: -0.5\n"  // line 4
      "}\n",
      4, "agents.radius", "must be > 0"},
+    {"negative_closing_weight.pbtxt",
+     "arena_size: 10\n"
+     "rewards { closing_weight: -1 }\n",
+     2, "rewards.closing_weight", "must be in [0, 100]"},
+    {"zero_closing_horizon.pbtxt",
+     "arena_size: 10\n"
+     "rewards {\n"
+     "  closing_weight: 1\n"
+     "  closing_horizon: 0\n"  // line 4
+     "}\n",
+     4, "rewards.closing_horizon", "must be > 0"},
     {"zero_size.pbtxt",
      "arena_size: 10\n"
      "obstacles {\n"

@@ -189,6 +189,27 @@ TEST(SafetyRewardTest, Eq7) {
   EXPECT_FLOAT_EQ(SafetyReward(std::vector<float>{0.25f, 0, 0}), 0.8f);  // 1 - 0.2
 }
 
+TEST(ClosingDangerTest, TimeToContactAlongTheRaysOverTheHorizon) {
+  const std::vector<Vec3f> dirs = {{1, 0, 0}, {0, 1, 0}};
+  // Ray x reads 0.75 of range 4: the hit is 1 away, the surface 0.5 (radius 0.5).
+  const std::vector<float> tof = {0.75f, 0};
+  // Closing at 1 unit/s: contact in 0.5 s, half the 1 s horizon.
+  EXPECT_FLOAT_EQ(ClosingDanger(tof, dirs, 4, {1, 0, 0}, 0.5f, 1), 0.5f);
+  // Twice as fast: 0.25 s, danger 0.75; at a horizon of 0.25 s, 0.
+  EXPECT_FLOAT_EQ(ClosingDanger(tof, dirs, 4, {2, 0, 0}, 0.5f, 1), 0.75f);
+  EXPECT_FLOAT_EQ(ClosingDanger(tof, dirs, 4, {2, 0, 0}, 0.5f, 0.25f), 0.0f);
+  // Moving away, along the free ray, or hovering: no danger.
+  EXPECT_EQ(ClosingDanger(tof, dirs, 4, {-1, 0, 0}, 0.5f, 1), 0.0f);
+  EXPECT_EQ(ClosingDanger(tof, dirs, 4, {0, 3, 0}, 0.5f, 1), 0.0f);
+  EXPECT_EQ(ClosingDanger(tof, dirs, 4, {}, 0.5f, 1), 0.0f);
+  // Only the speed along the ray counts: (1, 1, 0) closes at 1 along x.
+  EXPECT_FLOAT_EQ(ClosingDanger(tof, dirs, 4, {1, 1, 0}, 0.5f, 1), 0.5f);
+  // The largest over the rays; in contact (the hit within the radius) 1 whatever the speed.
+  EXPECT_FLOAT_EQ(ClosingDanger(std::vector<float>{0.75f, 0.875f}, dirs, 4, {1, 1, 0}, 0.5f, 1),
+                  1.0f);
+  EXPECT_EQ(ClosingDanger(std::vector<float>{0.9f, 0}, dirs, 4, {}, 0.5f, 1), 1.0f);
+}
+
 TEST(MultiSwarmRewardTest, Eq9MeanOfSwarmMeans) {
   // Swarm 0: (1 + 3) / 2 = 2; swarm 1: no agent, skipped; swarm 2: (5 + 10) / 2 = 7.5.
   // Mean over the two present swarms: (2 + 7.5) / 2 = 4.75 (with equal swarms this is also
