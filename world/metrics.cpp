@@ -60,6 +60,7 @@ void EpisodeMetrics::Record(const World& world) {
   r_.safety += mean(t.safety);
   r_.swarm += mean(t.swarm);
   r_.penalty += mean(t.penalty);
+  r_.closing += mean(t.closing);
   r_.multi_swarm += t.multi_swarm;
 }
 
@@ -110,8 +111,8 @@ EpisodeResult EpisodeMetrics::Finish(const World& world) const {
   r.obstacle_collisions_per_agent = r.obstacle_collisions / n;
   r.agent_collisions_per_agent = r.agent_collisions / n;
   if (r.steps > 0) {
-    for (double* v :
-         {&r.navigation, &r.organisation, &r.safety, &r.swarm, &r.penalty, &r.multi_swarm})
+    for (double* v : {&r.navigation, &r.organisation, &r.safety, &r.swarm, &r.penalty,
+                      &r.multi_swarm, &r.closing})
       *v /= r.steps;
     r.mean_speed = speed_sum_ / r.steps;
     r.mean_target_distance = distance_sum_ / r.steps;
@@ -182,7 +183,8 @@ std::string EpisodeResult::ToJson() const {
   o << ", \"mean_rewards\": {\"navigation\": " << navigation
     << ", \"organisation\": " << organisation << ", \"safety\": " << safety
     << ", \"swarm\": " << swarm << ", \"multi_swarm\": " << multi_swarm
-    << ", \"penalty\": " << penalty << "}, \"spawn_failures\": " << spawn_failures << "}";
+    << ", \"penalty\": " << penalty << ", \"closing\": " << closing
+    << "}, \"spawn_failures\": " << spawn_failures << "}";
   return o.str();
 }
 

@@ -65,6 +65,7 @@ struct EpisodeResult {
   std::vector<int> component_sizes_end;
   std::vector<int> agents_per_target_end;
   double navigation = 0, organisation = 0, safety = 0, swarm = 0, multi_swarm = 0, penalty = 0;
+  double closing = 0;  // ClosingDanger, not in the paper: the reward loses closing_weight times it
   int64_t spawn_failures = 0;
 
   std::string ToJson() const;

@@ -60,12 +60,13 @@ inline float NavigationReward(float b, const RewardParams& p) {
 float OrganisationReward(std::span<const Vec3f> positions, int self, const RewardParams& p,
                          const Vec3f* target = nullptr);
 
-// Not in the paper: the danger of closing in on an obstacle that the ToF rays see. For each
+// Not in the paper: the danger of closing in on what the ToF rays see (obstacles, and the
+// arena's walls where the rays sense them). For each
 // ray j with a reading tof[j] > 0 (Eq. 3 with range `range`) the drone's surface is
 // (1 - tof[j]) * range - radius from the hit along unit direction dirs[j]; moving at
 // velocity v, the time to contact is that gap over v . dirs[j]. The danger is the largest
-// over the rays of 1 - time / horizon, in [0, 1]: 1 in contact, 0 when no ray closes in
-// within `horizon` seconds.
+// over the rays of 1 - time / horizon, in [0, 1]: 1 when a ray's hit is within the radius,
+// 0 when no ray closes in within `horizon` seconds. `dirs` has one direction per reading.
 inline float ClosingDanger(std::span<const float> tof, std::span<const Vec3f> dirs, float range,
                            const Vec3f& v, float radius, float horizon) {
   float danger = 0;

@@ -204,7 +204,14 @@ TEST(ClosingDangerTest, TimeToContactAlongTheRaysOverTheHorizon) {
   EXPECT_EQ(ClosingDanger(tof, dirs, 4, {}, 0.5f, 1), 0.0f);
   // Only the speed along the ray counts: (1, 1, 0) closes at 1 along x.
   EXPECT_FLOAT_EQ(ClosingDanger(tof, dirs, 4, {1, 1, 0}, 0.5f, 1), 0.5f);
-  // The largest over the rays; in contact (the hit within the radius) 1 whatever the speed.
+  // The largest over the rays, in either order: x closes in 0.5 s, y (reading 0.8: gap 0.3)
+  // in 0.3 s.
+  EXPECT_FLOAT_EQ(ClosingDanger(std::vector<float>{0.75f, 0.8f}, dirs, 4, {1, 1, 0}, 0.5f, 1),
+                  0.7f);
+  const std::vector<Vec3f> swapped = {{0, 1, 0}, {1, 0, 0}};
+  EXPECT_FLOAT_EQ(ClosingDanger(std::vector<float>{0.8f, 0.75f}, swapped, 4, {1, 1, 0}, 0.5f, 1),
+                  0.7f);
+  // A ray's hit within the radius (contact) gives 1 whatever the speed.
   EXPECT_FLOAT_EQ(ClosingDanger(std::vector<float>{0.75f, 0.875f}, dirs, 4, {1, 1, 0}, 0.5f, 1),
                   1.0f);
   EXPECT_EQ(ClosingDanger(std::vector<float>{0.9f, 0}, dirs, 4, {}, 0.5f, 1), 1.0f);

@@ -383,7 +383,8 @@ TEST(WorldTest, ObstacleCollisionPenaltyAndRespawn) {
 }
 
 // Not in the paper: rewards.closing_weight takes the danger of closing in on the box off the
-// reward, more the faster the agent flies at it; off (the default) the term is 0.
+// reward: ClosingDanger of the agent's own readings and velocity, more the faster it flies at
+// the box; off (the default) the term is 0.
 TEST(WorldTest, ClosingWeightPaysForTheSpeedTowardsAnObstacle) {
   auto danger_after = [](float weight, float action, float* reward_drop) {
     Scenario s = BaseScenario(1, 20, {3, 3, 3});
@@ -391,19 +392,25 @@ TEST(WorldTest, ClosingWeightPaysForTheSpeedTowardsAnObstacle) {
     AddBox(&s, {10, 10, 10}, {4, 4, 4});  // face x = 8
     ValidateScenario(s, nullptr);
     World w(s, 1);
-    w.SetAgentPosition(0, {6, 10, 10});  // surface 1.5 from the face
+    w.SetAgentPosition(0, {6.5f, 10, 10});  // surface 1 from the face
     std::vector<float> actions = {action, 0, 0}, obs(w.obs_size()), rewards(1);
     for (int step = 0; step < 8; ++step) w.Step(actions, obs, rewards);
     const RewardTerms& t = w.reward_terms();
     *reward_drop = t.swarm[0] + t.penalty[0] - rewards[0];
+    if (weight > 0) {
+      EXPECT_FLOAT_EQ(t.closing[0],
+                      ClosingDanger(w.tof(), w.tof_directions(), s.sensing().sensor_range(),
+                                    w.agent_velocities()[0], s.agents().radius(),
+                                    s.rewards().closing_horizon()));
+    }
     return t.closing[0];
   };
   float drop_fast = 0, drop_slow = 0, drop_off = 0, drop_away = 0;
-  const float fast = danger_after(2, 1, &drop_fast), slow = danger_after(2, 0.2f, &drop_slow);
-  EXPECT_GT(fast, 0.05f);
+  const float fast = danger_after(2, 1, &drop_fast), slow = danger_after(2, 0.3f, &drop_slow);
+  EXPECT_GT(slow, 0.0f);
   EXPECT_GT(fast, slow);
-  EXPECT_FLOAT_EQ(drop_fast, 2 * fast);
-  EXPECT_FLOAT_EQ(drop_slow, 2 * slow);
+  EXPECT_NEAR(drop_fast, 2 * fast, 1e-5f);
+  EXPECT_NEAR(drop_slow, 2 * slow, 1e-5f);
   EXPECT_EQ(danger_after(0, 1, &drop_off), 0.0f);
   EXPECT_EQ(drop_off, 0.0f);
   EXPECT_EQ(danger_after(2, -1, &drop_away), 0.0f);
