@@ -72,9 +72,9 @@ inline float ClosingDanger(std::span<const float> tof, std::span<const Vec3f> di
   float danger = 0;
   for (size_t j = 0; j < tof.size(); ++j) {
     if (tof[j] <= 0) continue;
-    const float gap = std::max(0.0f, (1.0f - tof[j]) * range - radius);
-    const float closing = Dot(v, dirs[j]);
+    const float gap = (1.0f - tof[j]) * range - radius;
     if (gap <= 0) return 1.0f;
+    const float closing = Dot(v, dirs[j]);
     if (closing <= 0) continue;
     danger = std::max(danger, 1.0f - std::min(1.0f, gap / (closing * horizon)));
   }

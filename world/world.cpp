@@ -560,10 +560,8 @@ void World::SenseAll() {
     state_.target_dist[a] = DistanceToTarget(p, state_.agent_target[a], &state_.target_dir[a]);
     // Eq. 3: one broadphase query per agent, exact ray-shape distances to the obstacles'
     // current shapes (Bullet's broadphase AABBs are current after stepSimulation and Reset).
-    state_.obstacle_tof_sum[a] = tof_sensors_.Read(
-        bullet_->broadphase, kObstacleGroup, state_.obstacle_geom, p,
-        std::span<float>(state_.tof)
-            .subspan(static_cast<size_t>(a) * model_.tof_count, model_.tof_count));
+    state_.obstacle_tof_sum[a] = tof_sensors_.Read(bullet_->broadphase, kObstacleGroup,
+                                                   state_.obstacle_geom, p, AgentTof(a));
   }
   // Communication graph components (union-find over pairs within D_c).
   for (int a = 0; a < n; ++a) state_.component[a] = a;
@@ -600,10 +598,8 @@ void World::ComputeRewards() {
     state_.terms.safety[a] = SafetyRewardOfSum(state_.obstacle_tof_sum[a]);
     if (w.closing_weight() > 0)
       state_.terms.closing[a] =
-          ClosingDanger(std::span<const float>(state_.tof)
-                            .subspan(static_cast<size_t>(a) * model_.tof_count, model_.tof_count),
-                        tof_sensors_.directions(), tof_sensors_.range(), state_.agent_vel[a],
-                        model_.radius, w.closing_horizon());
+          ClosingDanger(AgentTof(a), tof_sensors_.directions(), tof_sensors_.range(),
+                        state_.agent_vel[a], model_.radius, w.closing_horizon());
     state_.terms.swarm[a] = w.navigation_weight() * state_.terms.navigation[a] +
                             w.organisation_weight() * state_.terms.organisation[a] +
                             w.safety_weight() * state_.terms.safety[a];
@@ -726,8 +722,8 @@ void World::Observe(std::span<float> obs) const {
     direction[0] = p.x, direction[1] = p.y, direction[2] = p.z;                   // Eq. 1
     block(layout.distance)[0] = PaperSigmoid(state_.target_dist[a] / model_.dc);  // Eq. 2
     HvcHistogram(state_.agent_pos, a, hp, block(layout.hvc));                     // Algorithm 1
-    const float* t = &state_.tof[static_cast<size_t>(a) * model_.tof_count];
-    std::copy(t, t + layout.tof.width, block(layout.tof).begin());  // Eq. 3
+    const std::span<const float> t = AgentTof(a).first(layout.tof.width);
+    std::copy(t.begin(), t.end(), block(layout.tof).begin());  // Eq. 3
     const std::span<float> v = block(layout.velocity);
     v[0] = state_.agent_vel[a].x * inv_vmax, v[1] = state_.agent_vel[a].y * inv_vmax;
     v[2] = state_.agent_vel[a].z * inv_vmax;

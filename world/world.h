@@ -122,6 +122,12 @@ class World {
   double AssignCentrally(bool force);
   double AssignDecentrally(bool recluster, bool settle);
   void SenseAll();
+  // Agent a's J ToF readings (Eq. 3), its row of state_.tof.
+  std::span<float> AgentTof(int a) {
+    return std::span<float>(state_.tof)
+        .subspan(static_cast<size_t>(a) * model_.tof_count, model_.tof_count);
+  }
+  std::span<const float> AgentTof(int a) const { return const_cast<World*>(this)->AgentTof(a); }
   void ComputeRewards();
   void DetectEvents();
   void Respawn(int agent);
