@@ -1,5 +1,5 @@
-// Every shipped scenario (scenarios/*.pbtxt) loads, builds a world and steps with finite
-// observations and rewards.
+// Every shipped scenario (scenarios/*.pbtxt and scenarios/validation/*.pbtxt) loads, builds a world
+// and steps with finite observations and rewards.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,7 +18,7 @@ namespace {
 std::vector<std::string> ScenarioFiles() {
   std::vector<std::string> files;
   for (const auto& entry :
-       std::filesystem::directory_iterator(std::string(SWARM_SOURCE_DIR) + "/scenarios"))
+       std::filesystem::recursive_directory_iterator(std::string(SWARM_SOURCE_DIR) + "/scenarios"))
     if (entry.path().extension() == ".pbtxt") files.push_back(entry.path().string());
   std::sort(files.begin(), files.end());
   return files;
@@ -66,6 +66,10 @@ TEST(ScenarioFilesListTest, FindsTheShippedFiles) {
   EXPECT_GE(files.size(), 10u);
   EXPECT_TRUE(std::any_of(files.begin(), files.end(),
                           [](const std::string& f) { return f.ends_with("/exp3_wall.pbtxt"); }));
+  // The validation layouts of ./swarm train --restarts, in their folder.
+  EXPECT_TRUE(std::any_of(files.begin(), files.end(), [](const std::string& f) {
+    return f.ends_with("/validation/exp4_family.pbtxt");
+  }));
 }
 
 }  // namespace

@@ -1,3 +1,8 @@
 swarm_test(controller_test controller_test.cpp swarm_tools)
 swarm_test(swarm_eval_test swarm_eval_test.cpp swarm_tools)
 add_dependencies(swarm_eval_test swarm_eval)  # runs the binary on suites of its own
+# ./swarm train --restarts with real processes on loopback DDS.
+add_test(NAME Train.restarts
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_restarts.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(Train.restarts PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)
