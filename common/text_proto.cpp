@@ -3,6 +3,7 @@
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/io/tokenizer.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -91,12 +92,14 @@ void FieldChecker::Fail(const std::string& path, const std::string& reason) cons
   throw ConfigError(what_ + ": " + path + ": " + reason);
 }
 
+// Infinity fails as NaN does: no field means "unlimited" by it, and an infinite size, speed
+// or force reaches integer casts and loops that never end.
 void FieldChecker::Positive(const std::string& path, double v) const {
-  if (!(v > 0)) Fail(path, "must be > 0 (got " + Str(v) + ")");
+  if (!(v > 0) || !std::isfinite(v)) Fail(path, "must be > 0 and finite (got " + Str(v) + ")");
 }
 
 void FieldChecker::NonNegative(const std::string& path, double v) const {
-  if (!(v >= 0)) Fail(path, "must be >= 0 (got " + Str(v) + ")");
+  if (!(v >= 0) || !std::isfinite(v)) Fail(path, "must be >= 0 and finite (got " + Str(v) + ")");
 }
 
 void FieldChecker::InRange(const std::string& path, double v, double lo, double hi) const {

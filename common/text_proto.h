@@ -53,6 +53,7 @@ class FieldChecker {
   FieldChecker(const TextProtoFile* file, std::string what) : file_(file), what_(std::move(what)) {}
 
   [[noreturn]] void Fail(const std::string& path, const std::string& reason) const;
+  // Both refuse NaN and infinity.
   void Positive(const std::string& path, double v) const;
   void NonNegative(const std::string& path, double v) const;
   void InRange(const std::string& path, double v, double lo, double hi) const;

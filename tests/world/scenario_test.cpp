@@ -85,6 +85,21 @@ const BadFile kBadFiles[] = {
      "  closing_horizon: 0\n"  // line 4
      "}\n",
      4, "rewards.closing_horizon", "must be > 0"},
+    // Infinity is refused as NaN is: these three crashed swarm_sim in the voxel grid.
+    {"infinite_arena.pbtxt",
+     "name: \"inf\"\n"
+     "arena_size: inf\n",  // line 2
+     2, "arena_size", "must be > 0 and finite (got inf)"},
+    {"infinite_gravity.pbtxt",
+     "arena_size: 10\n"
+     "physics { gravity: inf }\n",
+     2, "physics.gravity", "must be >= 0 and finite (got inf)"},
+    {"infinite_max_speed.pbtxt",
+     "arena_size: 10\n"
+     "agents {\n"
+     "  max_speed: infinity\n"  // line 3
+     "}\n",
+     3, "agents.max_speed", "must be > 0 and finite (got inf)"},
     {"zero_size.pbtxt",
      "arena_size: 10\n"
      "obstacles {\n"
@@ -248,7 +263,7 @@ TEST(ValidateScenarioTest, WithoutFileNamesFieldAndReason) {
     ValidateScenario(s, nullptr);
     ADD_FAILURE() << "no error";
   } catch (const ConfigError& e) {
-    EXPECT_STREQ(e.what(), "scenario: agents.radius: must be > 0 (got -1)");
+    EXPECT_STREQ(e.what(), "scenario: agents.radius: must be > 0 and finite (got -1)");
   }
   Scenario ok;
   EXPECT_NO_THROW(ValidateScenario(ok, nullptr));
