@@ -31,9 +31,11 @@ void ValidateTrainConfig(const TrainConfig& c, const TextProtoFile* file) {
     k.Fail("batch_size", "is smaller than network.sequence_length (" +
                              std::to_string(n.sequence_length()) +
                              "): a minibatch holds whole sequences");
-  if (n.lstm_size() > 0 && c.algorithm() == SAC && c.buffer_size() < c.batch_size())
+  // SAC samples each batch from its replay buffer (of whole sequences, when recurrent): a
+  // buffer smaller than a batch never holds one, and SAC would never update.
+  if (c.algorithm() == SAC && c.buffer_size() < c.batch_size())
     k.Fail("buffer_size", "is smaller than batch_size (" + std::to_string(c.batch_size()) +
-                              "): the replay buffer holds whole sequences");
+                              "): the replay buffer would never hold a batch");
   k.InRange("network.init_log_std", n.init_log_std(), -5, 2);
   const PpoParams& p = c.ppo();
   k.InRange("ppo.clip", p.clip(), 1e-4, 1);

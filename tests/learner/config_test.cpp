@@ -83,6 +83,11 @@ TEST(TrainConfig, OutOfRangeFieldsNameLineAndField) {
       {"algorithm: SAC\nnetwork { hidden: [64] lstm_size: 8 sequence_length: 16 }\n"
        "batch_size: 64\nbuffer_size: 32\n",
        "buffer_size", 4},
+      // Feed-forward SAC too: a replay buffer smaller than a batch never updates.
+      {"algorithm: SAC\nnetwork { hidden: [64] }\nbatch_size: 256\nbuffer_size: 100\n",
+       "buffer_size", 4},
+      // Infinity is refused as NaN is.
+      {"network { hidden: [64] }\nmax_grad_norm: inf\n", "max_grad_norm", 2},
   };
   for (const Case& c : cases) {
     const std::string e = ErrorOf(Write("swarm_cfg_range.pbtxt", c.text));
