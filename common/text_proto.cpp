@@ -95,11 +95,11 @@ void FieldChecker::Fail(const std::string& path, const std::string& reason) cons
 // Infinity fails as NaN does: no field means "unlimited" by it, and an infinite size, speed
 // or force reaches integer casts and loops that never end.
 void FieldChecker::Positive(const std::string& path, double v) const {
-  if (!(v > 0) || !std::isfinite(v)) Fail(path, "must be > 0 and finite (got " + Str(v) + ")");
+  if (!(v > 0 && std::isfinite(v))) Fail(path, "must be > 0 and finite (got " + Str(v) + ")");
 }
 
 void FieldChecker::NonNegative(const std::string& path, double v) const {
-  if (!(v >= 0) || !std::isfinite(v)) Fail(path, "must be >= 0 and finite (got " + Str(v) + ")");
+  if (!(v >= 0 && std::isfinite(v))) Fail(path, "must be >= 0 and finite (got " + Str(v) + ")");
 }
 
 void FieldChecker::InRange(const std::string& path, double v, double lo, double hi) const {
