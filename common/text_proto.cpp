@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 namespace swarm {
 namespace {
@@ -105,6 +106,35 @@ void FieldChecker::NonNegative(const std::string& path, double v) const {
 void FieldChecker::InRange(const std::string& path, double v, double lo, double hi) const {
   if (!(v >= lo && v <= hi))
     Fail(path, "must be in [" + Str(lo) + ", " + Str(hi) + "] (got " + Str(v) + ")");
+}
+
+void FieldChecker::AllFinite(const google::protobuf::Message& m, const std::string& prefix) const {
+  const google::protobuf::Reflection* r = m.GetReflection();
+  std::vector<const FieldDescriptor*> fields;
+  r->ListFields(m, &fields);
+  for (const FieldDescriptor* f : fields) {
+    const std::string name = prefix + f->name();
+    const int n = f->is_repeated() ? r->FieldSize(m, f) : 1;
+    for (int i = 0; i < n; ++i) {
+      const std::string path = f->is_repeated() ? name + "[" + std::to_string(i) + "]" : name;
+      double v = 0;
+      switch (f->cpp_type()) {
+        case FieldDescriptor::CPPTYPE_FLOAT:
+          v = f->is_repeated() ? r->GetRepeatedFloat(m, f, i) : r->GetFloat(m, f);
+          break;
+        case FieldDescriptor::CPPTYPE_DOUBLE:
+          v = f->is_repeated() ? r->GetRepeatedDouble(m, f, i) : r->GetDouble(m, f);
+          break;
+        case FieldDescriptor::CPPTYPE_MESSAGE:
+          AllFinite(f->is_repeated() ? r->GetRepeatedMessage(m, f, i) : r->GetMessage(m, f),
+                    path + ".");
+          continue;
+        default:
+          continue;
+      }
+      if (!std::isfinite(v)) Fail(path, "must be finite (got " + Str(v) + ")");
+    }
+  }
 }
 
 std::string FieldChecker::Str(double v) {

@@ -57,6 +57,9 @@ class FieldChecker {
   void Positive(const std::string& path, double v) const;
   void NonNegative(const std::string& path, double v) const;
   void InRange(const std::string& path, double v, double lo, double hi) const;
+  // Refuses NaN and infinity in every float and double field set anywhere in `m` (paths
+  // under `prefix`): no field of ours means anything by them.
+  void AllFinite(const google::protobuf::Message& m, const std::string& prefix = "") const;
   // A number as messages print it.
   static std::string Str(double v);
 

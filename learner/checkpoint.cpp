@@ -8,6 +8,9 @@
 #include <vector>
 
 #include "common/atomic_file.h"
+#include "common/text_proto.h"
+#include "learner/config.h"
+#include "world/scenario.h"
 
 namespace swarm {
 namespace {
@@ -52,6 +55,18 @@ std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state
 }
 
 CheckpointState ReadCheckpoint(const std::string& path) {
+  // A regular file of bounded size: /dev/zero or a FIFO would be read for ever.
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    if (!std::filesystem::exists(path, ec))
+      throw CheckpointError(path + ": cannot open the checkpoint (no such file)");
+    throw CheckpointError(path + ": not a regular file");
+  }
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec || size > kMaxCheckpointBytes)
+    throw CheckpointError(path + ": " + (ec ? ec.message() : std::to_string(size) + " bytes") +
+                          ": checkpoints are at most " + std::to_string(kMaxCheckpointBytes >> 20) +
+                          " MiB");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CheckpointError(path + ": cannot open the checkpoint");
   std::stringstream ss;
@@ -69,6 +84,21 @@ CheckpointState ReadCheckpoint(const std::string& path) {
   CheckpointState state;
   if (!state.ParseFromString(file.state()))
     throw CheckpointError(path + ": checkpoint state does not parse");
+  // What is inside is checked as files are: an edited checkpoint with a valid checksum must
+  // reach neither the world nor the learner.
+  try {
+    FieldChecker(nullptr, "checkpoint").AllFinite(state);  // weights, optimiser, statistics
+    if (state.has_scenario()) {
+      ValidateScenario(state.scenario(), nullptr);
+      if (state.obs_size() != ObservationSize(state.scenario()))
+        throw ConfigError("obs_size " + std::to_string(state.obs_size()) +
+                          " is not its scenario's (" +
+                          std::to_string(ObservationSize(state.scenario())) + ")");
+    }
+    if (state.has_config()) ValidateTrainConfig(state.config(), nullptr);
+  } catch (const ConfigError& e) {
+    throw CheckpointError(path + ": " + e.what());
+  }
   return state;
 }
 

@@ -2,6 +2,7 @@
 // and refused with a clear message when truncated, corrupt or not ours.
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -18,7 +19,12 @@ class CheckpointError : public std::runtime_error {
 // Returns the path. Throws CheckpointError on I/O errors.
 std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state, int keep);
 
-// Reads and verifies a checkpoint. Throws CheckpointError naming the file and the problem.
+// A checkpoint file is at most this big (protobuf's own limit is 2 GiB).
+inline constexpr uintmax_t kMaxCheckpointBytes = uintmax_t{2000} << 20;
+
+// Reads and verifies a checkpoint: a regular file within kMaxCheckpointBytes, its format,
+// version and checksum, every float finite, and its scenario and config (when present) as
+// their files would be checked. Throws CheckpointError naming the file and the problem.
 CheckpointState ReadCheckpoint(const std::string& path);
 
 // The newest checkpoint in `dir`, or "" when there is none.

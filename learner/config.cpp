@@ -20,8 +20,12 @@ TrainConfig LoadTrainConfig(const std::string& path, const std::vector<std::stri
 
 void ValidateTrainConfig(const TrainConfig& c, const TextProtoFile* file) {
   const FieldChecker k(file, "config");
+  k.AllFinite(c);
   const Network& n = c.network();
   if (n.hidden_size() == 0) k.Fail("network.hidden", "needs at least one hidden layer");
+  if (n.hidden_size() > kMaxHiddenLayers)
+    k.Fail("network.hidden", "at most " + std::to_string(kMaxHiddenLayers) +
+                                 " hidden layers (got " + std::to_string(n.hidden_size()) + ")");
   for (int i = 0; i < n.hidden_size(); ++i)
     k.InRange("network.hidden[" + std::to_string(i) + "]", n.hidden(i), 1, 4096);
   k.InRange("network.lstm_size", n.lstm_size(), 0, 4096);

@@ -16,6 +16,9 @@ namespace swarm {
 // in a --set replaces the file's list.
 TrainConfig LoadTrainConfig(const std::string& path, const std::vector<std::string>& sets = {});
 
+// network.hidden holds at most this many layers (each 1-4096 wide).
+inline constexpr int kMaxHiddenLayers = 8;
+
 // Checks ranges. `file` (may be null) supplies line numbers for messages.
 void ValidateTrainConfig(const TrainConfig& config, const TextProtoFile* file);
 

@@ -346,6 +346,7 @@ Scenario LoadScenario(const std::string& path) {
 
 void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   const Checker c(file);
+  c.AllFinite(s);
   CheckNoStage(c, "", s);
   const float arena = s.arena_size();
   c.Positive("arena_size", arena);
@@ -358,7 +359,8 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   CheckRandomWalls(c, s);
   CheckTargets(c, s);
   CheckEvents(c, s);
-  c.Positive("episode_steps", s.episode_steps());
+  // Bounded: metrics and replays hold an episode's steps (2e9 of them aborted on bad_alloc).
+  c.InRange("episode_steps", s.episode_steps(), 1, 1000000);
   CheckVoxels(c, s);
   CheckIslands(c, s.islands(), s.agents().count());
   c.NonNegative("rewards.multi_swarm_weight", s.rewards().multi_swarm_weight());

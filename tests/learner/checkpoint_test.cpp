@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -82,6 +83,48 @@ TEST_F(CheckpointTest, ForeignFileIsRefused) {
     EXPECT_NE(std::string(e.what()).find("not a swarm checkpoint"), std::string::npos) << e.what();
   }
   EXPECT_THROW(ReadCheckpoint((dir_ / "missing.pb").string()), CheckpointError);
+}
+
+// ReadCheckpoint's message for the checkpoint at `path`, empty if it reads.
+std::string RefusalOf(const std::string& path) {
+  try {
+    ReadCheckpoint(path);
+  } catch (const CheckpointError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// What WriteCheckpoint checksums is checked inside too: an edited checkpoint with a valid
+// checksum is refused naming the field, before the world or the learner see it.
+TEST_F(CheckpointTest, ContentIsCheckedAsFilesAre) {
+  CheckpointState nan = State(1);
+  nan.set_weights(17, std::nanf(""));
+  EXPECT_NE(RefusalOf(WriteCheckpoint(dir_.string(), nan, 9)).find("weights[17]: must be finite"),
+            std::string::npos);
+  CheckpointState arena = State(2);
+  arena.mutable_scenario()->set_arena_size(-5);
+  const std::string e = RefusalOf(WriteCheckpoint(dir_.string(), arena, 9));
+  EXPECT_NE(e.find("arena_size: must be > 0"), std::string::npos) << e;
+  CheckpointState obs = State(3);
+  obs.mutable_scenario()->set_name("s");
+  obs.set_obs_size(5);  // not the scenario's
+  EXPECT_NE(RefusalOf(WriteCheckpoint(dir_.string(), obs, 9)).find("is not its scenario's"),
+            std::string::npos);
+  CheckpointState config = State(4);
+  config.mutable_config()->mutable_network()->add_hidden(64);
+  config.mutable_config()->set_learning_rate(-1);
+  EXPECT_NE(RefusalOf(WriteCheckpoint(dir_.string(), config, 9)).find("learning_rate"),
+            std::string::npos);
+}
+
+// Not a regular file (/dev/zero was read for ever), or too big: refused without reading.
+TEST_F(CheckpointTest, DevicesAndHugeFilesAreRefused) {
+  EXPECT_NE(RefusalOf("/dev/zero").find("not a regular file"), std::string::npos);
+  const std::string big = (dir_ / "ckpt-000000009.pb").string();
+  std::ofstream(big).close();
+  std::filesystem::resize_file(big, kMaxCheckpointBytes + 1);  // sparse
+  EXPECT_NE(RefusalOf(big).find("checkpoints are at most"), std::string::npos);
 }
 
 }  // namespace

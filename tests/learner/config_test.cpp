@@ -88,6 +88,11 @@ TEST(TrainConfig, OutOfRangeFieldsNameLineAndField) {
        "buffer_size", 4},
       // Infinity is refused as NaN is.
       {"network { hidden: [64] }\nmax_grad_norm: inf\n", "max_grad_norm", 2},
+      // Every float field, checked or not: NaN and infinity are refused anywhere.
+      {"network { hidden: [64] }\nppo {\n  entropy_coef: nan\n}\n", "ppo.entropy_coef", 3},
+      {"network { hidden: [64] init_log_std: -inf }\n", "network.init_log_std", 1},
+      // At most kMaxHiddenLayers layers: a RunSpec's network must not exhaust an actor.
+      {"network { hidden: [8, 8, 8, 8, 8, 8, 8, 8, 8] }\n", "network.hidden", 1},
   };
   for (const Case& c : cases) {
     const std::string e = ErrorOf(Write("swarm_cfg_range.pbtxt", c.text));

@@ -85,21 +85,38 @@ const BadFile kBadFiles[] = {
      "  closing_horizon: 0\n"  // line 4
      "}\n",
      4, "rewards.closing_horizon", "must be > 0"},
-    // Infinity is refused as NaN is: these three crashed swarm_sim in the voxel grid.
+    // Infinity is refused as NaN is, in every float field: these three crashed swarm_sim in
+    // the voxel grid, and a NaN reward weight wrote metrics that were not JSON.
     {"infinite_arena.pbtxt",
      "name: \"inf\"\n"
      "arena_size: inf\n",  // line 2
-     2, "arena_size", "must be > 0 and finite (got inf)"},
+     2, "arena_size", "must be finite (got inf)"},
     {"infinite_gravity.pbtxt",
      "arena_size: 10\n"
      "physics { gravity: inf }\n",
-     2, "physics.gravity", "must be >= 0 and finite (got inf)"},
+     2, "physics.gravity", "must be finite (got inf)"},
     {"infinite_max_speed.pbtxt",
      "arena_size: 10\n"
      "agents {\n"
      "  max_speed: infinity\n"  // line 3
      "}\n",
-     3, "agents.max_speed", "must be > 0 and finite (got inf)"},
+     3, "agents.max_speed", "must be finite (got inf)"},
+    {"huge_episode.pbtxt",
+     "arena_size: 10\n"
+     "episode_steps: 2000000000\n",
+     2, "episode_steps", "must be in [1, 1e+06]"},
+    {"nan_reward_weight.pbtxt",
+     "arena_size: 10\n"
+     "rewards { navigation_weight: nan }\n",
+     2, "rewards.navigation_weight", "must be finite (got nan)"},
+    {"nan_second_obstacle.pbtxt",
+     "arena_size: 10\n"
+     "obstacles { center { x: 5 y: 5 z: 5 } size { x: 1 y: 1 z: 1 } }\n"
+     "obstacles {\n"
+     "  center { x: 5 y: -nan z: 5 }\n"  // line 4
+     "  size { x: 1 y: 1 z: 1 }\n"
+     "}\n",
+     4, "obstacles[1].center.y", "must be finite (got"},
     {"zero_size.pbtxt",
      "arena_size: 10\n"
      "obstacles {\n"
