@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <map>
 #include <stdexcept>
 
 #include "common/atomic_file.h"
@@ -9,13 +10,18 @@
 namespace swarm {
 namespace {
 
-std::string StatusJson(const ActorStatus& a, bool learner_present, double elapsed_s) {
+// `refused`: the weights and RunSpecs the channel refused, by reason.
+std::string StatusJson(const ActorStatus& a, bool learner_present, double elapsed_s,
+                       const std::map<std::string, int64_t>& refused) {
+  std::string reasons;
+  for (const auto& [why, n] : refused)
+    reasons += fmt::format("{}\"{}\": {}", reasons.empty() ? "" : ", ", why, n);
   return fmt::format(
       "{{\"incarnation\": \"{:016x}\", \"steps\": {}, \"steps_per_second\": {:.1f}, "
       "\"fragments\": {}, \"policy_version\": {}, \"learner_present\": {}, "
-      "\"elapsed_s\": {:.1f}}}\n",
+      "\"elapsed_s\": {:.1f}, \"refused\": {{{}}}}}\n",
       a.actor, a.steps, a.steps_per_second, a.fragments, a.policy_version,
-      learner_present ? "true" : "false", elapsed_s);
+      learner_present ? "true" : "false", elapsed_s, reasons);
 }
 
 }  // namespace
@@ -58,8 +64,8 @@ void Heartbeat::Beat(std::chrono::steady_clock::time_point now) {
   ++tick_;
   if (!status_path_.empty()) {
     const std::string error = WriteFileAtomically(
-        status_path_,
-        StatusJson(a, present, std::chrono::duration<double>(now - started_).count()));
+        status_path_, StatusJson(a, present, std::chrono::duration<double>(now - started_).count(),
+                                 channel_->Refused()));
     if (!error.empty() && write_failures_.Due(&repeats))
       spdlog::warn("cannot write the status file: {} ({} more since the last warning)", error,
                    repeats);

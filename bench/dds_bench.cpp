@@ -3,7 +3,8 @@
 //   dds_bench pub RUN BYTES SECONDS   Trajectory samples of BYTES through the actor channel
 //   dds_bench sub RUN SECONDS         takes them through the learner channel; prints the
 //                                     rate ("samples/s N  MB/s M")
-//   dds_bench weights-pub RUN FLOATS N HZ   N policy versions of FLOATS weights; "send V T"
+//   dds_bench weights-pub RUN WIDTH N HZ    N policy versions of a 2 x WIDTH policy ("floats
+//                                           F" first); "send V T"
 //   dds_bench weights-sub RUN N             waits for each; "recv V T" (T: CLOCK_MONOTONIC ns,
 //                                           shared by the processes of one host)
 //   dds_bench config                  prints the built-in loopback configuration
@@ -16,6 +17,7 @@
 #include <thread>
 
 #include "common/dds/channel.h"
+#include "common/policy.h"
 
 namespace {
 
@@ -27,11 +29,17 @@ long long MonotonicNs() {
   return t.tv_sec * 1000000000LL + t.tv_nsec;
 }
 
-swarm::RunSpec Spec(const std::string& run) {
+// A run of obs 121, act 3 (exp1a's) and, with `width` > 0, a PPO policy of two hidden layers
+// of that width (64: the 2 x 64 policy, 12166 weights).
+swarm::RunSpec Spec(const std::string& run, int width = 0) {
   swarm::RunSpec s;
   s.run_id = run;
   s.obs_size = 121;
   s.act_size = 3;
+  if (width > 0) {
+    s.config.mutable_network()->add_hidden(width);
+    s.config.mutable_network()->add_hidden(width);
+  }
   return s;
 }
 
@@ -88,8 +96,10 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (mode == "weights-pub" && argc == 6) {
-      swarm::DdsLearnerChannel t(Spec(argv[2]));
-      const size_t floats = std::strtoull(argv[3], nullptr, 10);
+      const swarm::RunSpec spec = Spec(argv[2], std::atoi(argv[3]));
+      swarm::DdsLearnerChannel t(spec);
+      const size_t floats = swarm::GaussianPolicy::CountWeights(spec);
+      std::printf("floats %zu\n", floats);
       const int n = std::atoi(argv[4]);
       const double hz = std::atof(argv[5]);
       // Wait for the subscriber (a trajectory writer appears with its transport).
@@ -124,6 +134,6 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr,
                "usage: dds_bench pub RUN BYTES SECONDS | sub RUN SECONDS | weights-pub RUN "
-               "FLOATS N HZ | weights-sub RUN N\n");
+               "WIDTH N HZ | weights-sub RUN N\n");
   return 2;
 }

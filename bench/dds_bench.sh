@@ -3,7 +3,7 @@
 # the same run (docs/benchmarks.md, "DDS"):
 #   1. Trajectory samples at the project's part size (one agent of exp1a, 445 steps:
 #      225 kB) through our transports, against ddsperf with the same size and configuration;
-#   2. weight broadcast latency, p50 and p99, for the 2 x 64 policy and for 0.5 MB;
+#   2. weight broadcast latency, p50 and p99, for the 2 x 64 policy and for 2 x 320 (0.54 MiB);
 #   3. samples/s consumed by the learner for 1, 2, 4 and 8 actor processes against
 #      --local-actors threads with the same total worlds (8), PPO 2 x 64 on exp1a.
 set -euo pipefail
@@ -41,12 +41,13 @@ echo "ddsperf: $ref samples/s; swarm transports: $ours samples/s ($(cat "$work/s
 awk -v a="$ours" -v b="$ref" 'BEGIN { printf "ratio %.2f (budget >= 0.7)\n", (b > 0 ? a / b : 0) }'
 
 echo
-for floats in 12166 131072; do
-  echo "== 2. weight broadcast latency: $floats floats ($((floats * 4 / 1024)) KiB; 12166 is the"\
-       "2 x 64 PPO policy), 500 versions at 50 Hz"
-  "$bench" weights-sub bench-w$floats 500 > "$work/recv.log" &
+for width in 64 320; do
+  echo "== 2. weight broadcast latency: a 2 x $width policy (2 x 64 is the PPO policy; 2 x 320"\
+       "is 0.54 MiB), 500 versions at 50 Hz"
+  "$bench" weights-sub bench-w$width 500 > "$work/recv.log" &
   pids+=($!)
-  "$bench" weights-pub bench-w$floats $floats 500 50 > "$work/send.log"
+  "$bench" weights-pub bench-w$width $width 500 50 > "$work/send.log"
+  echo "$(sed -n 's/^floats //p' "$work/send.log") floats"
   wait "${pids[-1]}" || true
   awk 'FNR == NR { if ($1 == "send") s[$2] = $3; next }
     $1 == "recv" && ($2 in s) { print ($3 - s[$2]) / 1e6 }' "$work/send.log" "$work/recv.log" |

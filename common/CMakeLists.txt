@@ -18,4 +18,4 @@ target_link_libraries(swarm_policy PUBLIC swarm_nn)
 
 # Cyclone DDS: RAII over the C API, QoS, the loopback default, the two DDS channel ends.
 add_library(swarm_dds STATIC dds/dds.cpp dds/channel.cpp)
-target_link_libraries(swarm_dds PUBLIC swarm_common swarm_wire CycloneDDS::ddsc Threads::Threads)
+target_link_libraries(swarm_dds PUBLIC swarm_policy swarm_wire CycloneDDS::ddsc Threads::Threads)

@@ -41,6 +41,9 @@ class ActorChannel {
   virtual void Heartbeat(const ActorStatus& status) = 0;
   // Whether a learner is there to take fragments now.
   virtual bool LearnerPresent() = 0;
+  // Weights and RunSpecs this end refused to act on, by reason (over DDS: DdsActorChannel);
+  // in one process, where the learner is trusted, none.
+  virtual std::map<std::string, int64_t> Refused() { return {}; }
   // Wakes every wait; later calls fail.
   virtual void Close() = 0;
 };

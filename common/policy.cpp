@@ -59,6 +59,50 @@ void GaussianPolicy::Register(nn::ParameterSet* params) {
   if (!squashed_) params->Add(&log_std_);
 }
 
+const char* SnapshotRefusal(const PolicySnapshot& s, int64_t num_weights, int obs_size) {
+  if (static_cast<int64_t>(s.weights.size()) != num_weights) return "weights-size";
+  if (!s.obs_mean.empty() && (static_cast<int>(s.obs_mean.size()) != obs_size ||
+                              s.obs_inv_std.size() != s.obs_mean.size()))
+    return "normaliser-size";
+  if (s.obs_mean.empty() && !s.obs_inv_std.empty()) return "normaliser-size";
+  bool finite = true, sane = true;
+  for (float w : s.weights) {
+    finite &= std::isfinite(w);
+    sane &= std::abs(w) <= kMaxAbsWeight;
+  }
+  for (float m : s.obs_mean) {
+    finite &= std::isfinite(m);
+    sane &= std::abs(m) <= kMaxAbsObsMean;
+  }
+  for (float v : s.obs_inv_std) {
+    finite &= std::isfinite(v);
+    sane &= v > 0 && v <= kMaxObsInvStd;
+  }
+  if (!finite) return "non-finite";
+  return sane ? nullptr : "absurd";
+}
+
+int64_t GaussianPolicy::CountWeights(const RunSpec& spec) {
+  // Arithmetic, not a policy built: a RunSpec off the wire may ask for huge layers.
+  const Network& n = spec.config.network();
+  const bool squashed = spec.config.algorithm() == SAC;
+  const int64_t act = spec.act_size, out = squashed ? 2 * act : act;
+  int64_t count = 0;
+  auto dense = [&](int64_t in, int64_t width) { count += in * width + width; };
+  int64_t in = spec.obs_size;
+  if (n.lstm_size() > 0) {
+    for (int w : n.hidden()) dense(in, w), in = w;  // the trunk, every layer activated
+    const int64_t h = n.lstm_size();
+    count += 4 * h * in + 4 * h * h + 4 * h;  // wx, wh, bias
+    dense(h, out);
+  } else {
+    for (int w : n.hidden()) dense(in, w), in = w;
+    dense(in, out);
+  }
+  if (!squashed) count += act;  // log_std
+  return count;
+}
+
 bool GaussianPolicy::Load(const PolicySnapshot& s) {
   if (static_cast<int64_t>(s.weights.size()) != num_weights_) return false;
   if (!s.obs_mean.empty() && (static_cast<int>(s.obs_mean.size()) != obs_size_ ||

@@ -29,6 +29,16 @@ nn::Activation ActivationOf(ActivationKind kind);
 // The widths of network.hidden, as an MLP takes them.
 std::vector<int> HiddenSizes(const Network& network);
 
+// What an actor refuses to act on (DdsActorChannel): a weight beyond +-kMaxAbsWeight, an
+// observation mean beyond +-kMaxAbsObsMean, or an inverse standard deviation outside
+// (0, kMaxObsInvStd]. The learner's normaliser gives at most 1e4 (variance + 1e-8).
+inline constexpr float kMaxAbsWeight = 1e4f, kMaxAbsObsMean = 1e6f, kMaxObsInvStd = 1e5f;
+
+// Why `s` is not a policy of `num_weights` weights over `obs_size` observations that an
+// actor may act on: "weights-size", "normaliser-size", "non-finite" or "absurd"; null when
+// it is one.
+const char* SnapshotRefusal(const PolicySnapshot& s, int64_t num_weights, int obs_size);
+
 // Normalised observations are clipped to [-kObsClip, kObsClip].
 inline constexpr float kObsClip = 10.0f;
 // One raw observation of n floats into x: (raw - mean) * inv_std clipped to +-kObsClip, or a
@@ -90,7 +100,13 @@ class GaussianPolicy {
   // Writes the state, row after row (state_size() floats each: h, then c).
   void CopyState(std::span<float> out) const;
 
+  int64_t num_weights() const { return num_weights_; }
+  // The weights of the policy an actor runs for `spec` (its algorithm, network and sizes),
+  // counted without building it.
+  static int64_t CountWeights(const RunSpec& spec);
+
   // Takes the weights and normaliser of a snapshot (sizes checked; false if they differ).
+  // What comes over DDS has passed SnapshotRefusal before (DdsActorChannel).
   bool Load(const PolicySnapshot& snapshot);
   // `obs` holds `rows` raw observations, row after row. Writes `rows` actions (row-major) and
   // their log-probabilities; deterministic = the mean action. No allocation after the first

@@ -5,7 +5,9 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -13,6 +15,8 @@
 #include "actor/heartbeat.h"
 #include "common/cli.h"
 #include "common/dds/channel.h"
+#include "learner/config.h"
+#include "world/scenario.h"
 
 namespace {
 
@@ -24,6 +28,8 @@ Waits for the learner if it is not there yet, and again if it goes away.
 
   --run ID        the learner's run id (its --run; default "default")
   --domain D      DDS domain id (default 0)
+  --security DIR  DDS Security identity directory (./swarm certs; default:
+                  $SWARM_SECURITY, none when unset)
   --envs E        worlds in this process (default: the run config's envs_per_actor)
   --seed S        seed of the worlds and the action noise (default: random)
   --status FILE   write {"steps", "fragments", "policy_version", "learner_present", ...} as
@@ -54,6 +60,8 @@ Options Parse(int argc, char** argv) {
     const std::string& arg = args.arg();
     if (arg == "--run") {
       o.run = args.Value();
+    } else if (arg == "--security") {
+      setenv("SWARM_SECURITY", args.Value().c_str(), 1);  // every participant reads it
     } else if (arg == "--domain") {
       o.domain = static_cast<int>(args.Number());
       if (o.domain > 230) args.Usage("--domain must be in [0, 230]");
@@ -77,7 +85,15 @@ Options Parse(int argc, char** argv) {
 // Joins the run, waits for weights, then simulates until stopped.
 void Serve(const Options& opt, uint64_t incarnation, uint64_t seed) {
   const auto started = std::chrono::steady_clock::now();
-  swarm::DdsActorChannel channel(opt.run, incarnation, opt.domain);
+  // A RunSpec whose scenario or configuration a file could not hold is refused, as the
+  // learner refuses such a file.
+  swarm::DdsActorChannel channel(opt.run, incarnation, opt.domain, [](const swarm::RunSpec& s) {
+    swarm::ValidateScenario(s.scenario, nullptr);
+    swarm::ValidateTrainConfig(s.config, nullptr);
+    if (s.obs_size != swarm::ObservationSize(s.scenario))
+      throw std::invalid_argument(fmt::format("obs_size {} is not the scenario's ({})", s.obs_size,
+                                              swarm::ObservationSize(s.scenario)));
+  });
   spdlog::info("waiting for run {} on DDS domain {}", opt.run, opt.domain);
   swarm::RunSpec spec;
   if (!channel.WaitRunSpec(&spec, g_stop)) return;

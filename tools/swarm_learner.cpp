@@ -33,6 +33,8 @@ same --run) send; with --local-actors the actors are threads of this process.
   --run-dir DIR       where metrics.csv, status.json, curves.png and checkpoints go
   --run ID            the run's id and DDS partition (default: the run directory's name)
   --domain D          DDS domain id (default 0)
+  --security DIR      DDS Security identity directory (./swarm certs; default:
+                      $SWARM_SECURITY, none when unset)
   --actors N          DDS, synchronous configs: the actors that make up one version
   --local-actors N    no DDS: N actor threads, each with the config's envs_per_actor worlds
   --steps T           stop after T agent-steps (default: the config's total_steps)
@@ -88,6 +90,8 @@ Options Parse(int argc, char** argv) {
       o.learner.sync_actors = in(args.Number(), 1, 4096);
     } else if (arg == "--run") {
       o.run = args.Value();
+    } else if (arg == "--security") {
+      setenv("SWARM_SECURITY", args.Value().c_str(), 1);  // every participant reads it
     } else if (arg == "--domain") {
       o.domain = in(args.Number(), 0, 230);
     } else if (arg == "--steps") {
@@ -138,9 +142,10 @@ swarm::LearnerResult TrainOverDds(const Options& opt, const swarm::TrainConfig& 
   spec.config = config;
   swarm::log::Init("swarm_learner", spec.learner, spdlog::default_logger()->level());
   auto channel = std::make_unique<swarm::DdsLearnerChannel>(spec, opt.domain);
-  spdlog::info("run {} on DDS domain {}, partition {} ({})", opt.run, opt.domain,
+  spdlog::info("run {} on DDS domain {}, partition {} ({}{})", opt.run, opt.domain,
                swarm::PartitionOf(opt.run),
-               channel->loopback_default() ? "built-in loopback configuration" : "CYCLONEDDS_URI");
+               channel->loopback_default() ? "built-in loopback configuration" : "CYCLONEDDS_URI",
+               channel->security().empty() ? "" : ", DDS Security from " + channel->security());
   swarm::LearnerOptions run = opt.learner;
   run.obs_size = spec.obs_size, run.act_size = spec.act_size;
   run.heartbeats = true;

@@ -8,6 +8,7 @@
 #include <span>
 #include <thread>
 
+#include "common/policy.h"
 #include "idl/swarm.h"
 
 namespace swarm {
@@ -76,7 +77,12 @@ bool TakeOne(dds_entity_t reader, const char* what, Use use) {
   dds_sample_info_t info[1];
   const dds_return_t n = dds::Check(dds_take(reader, buf, info, 1, 1), what);
   if (n <= 0) return false;
-  if (info[0].valid_data) use(*static_cast<const T*>(buf[0]));
+  if (info[0].valid_data) {
+    if constexpr (std::is_invocable_v<Use, const T&, const dds_sample_info_t&>)
+      use(*static_cast<const T*>(buf[0]), info[0]);
+    else
+      use(*static_cast<const T*>(buf[0]));
+  }
   dds::Check(dds_return_loan(reader, buf, n), what);
   return true;
 }
@@ -303,15 +309,16 @@ std::map<std::string, int64_t> DdsLearnerChannel::Rejected() {
 }
 
 DdsActorChannel::DdsActorChannel(const std::string& run_id, uint64_t incarnation,
-                                 dds_domainid_t domain)
+                                 dds_domainid_t domain, SpecCheck check)
     : run_id_(run_id),
       incarnation_(incarnation),
+      check_(std::move(check)),
       participant_(domain),
       spec_reader_(dds::MakeReader(participant_, &swarm_wire_RunSpec_desc, "swarm_RunSpec",
-                                   PartitionOf(run_id), dds::TopicQos::kLatest)),
+                                   PartitionOf(run_id), dds::TopicQos::kLatest, kWeightsDepth)),
       weights_reader_(dds::MakeReader(participant_, &swarm_wire_PolicyWeights_desc,
                                       "swarm_PolicyWeights", PartitionOf(run_id),
-                                      dds::TopicQos::kLatest)),
+                                      dds::TopicQos::kLatest, kWeightsDepth)),
       trajectory_writer_(dds::MakeWriter(participant_, &swarm_wire_Trajectory_desc,
                                          "swarm_Trajectory", PartitionOf(run_id),
                                          dds::TopicQos::kStream, kWriterDepth)),
@@ -323,61 +330,240 @@ DdsActorChannel::DdsActorChannel(const std::string& run_id, uint64_t incarnation
 
 DdsActorChannel::~DdsActorChannel() { Close(); }
 
+namespace {
+
+// A RunSpec from the wire (sizes clamped to 2^20), or nothing when its protobufs do not parse.
+std::optional<RunSpec> FromWire(const swarm_wire_RunSpec& w) {
+  RunSpec s;
+  s.run_id = w.run_id;
+  s.learner = w.learner;
+  s.obs_size = static_cast<int>(std::min<uint32_t>(w.obs_size, 1 << 20));
+  s.act_size = static_cast<int>(std::min<uint32_t>(w.act_size, 1 << 20));
+  if (!s.scenario.ParseFromArray(w.scenario._buffer, static_cast<int>(w.scenario._length)) ||
+      !s.config.ParseFromArray(w.config._buffer, static_cast<int>(w.config._length)))
+    return std::nullopt;
+  return s;
+}
+
+std::shared_ptr<PolicySnapshot> FromWire(const swarm_wire_PolicyWeights& w) {
+  auto p = std::make_shared<PolicySnapshot>();
+  p->version = w.version;
+  p->fragment_samples = w.fragment_samples;
+  // NaN or out of range: 0-1.
+  p->progress = std::isfinite(w.progress) ? std::clamp(w.progress, 0.0f, 1.0f) : 0.0f;
+  p->weights = Copy(w.weights);
+  p->obs_mean = Copy(w.obs_mean);
+  p->obs_inv_std = Copy(w.obs_inv_std);
+  return p;
+}
+
+std::string Hex(const DdsActorChannel::Guid& g) {
+  std::string s;
+  for (uint8_t b : g) s += fmt::format("{:02x}", b);
+  return s;
+}
+
+}  // namespace
+
+std::optional<DdsActorChannel::Guid> DdsActorChannel::MatchedWriter(dds_entity_t reader,
+                                                                    uint64_t handle) {
+  dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader, handle);
+  if (e == nullptr) return std::nullopt;
+  Guid g;
+  std::memcpy(g.data(), e->participant_key.v, g.size());
+  dds_builtintopic_free_endpoint(e);
+  return g;
+}
+
+bool DdsActorChannel::LearnerAliveLocked() {
+  return MatchedWriter(spec_reader_.entity.get(), learner_writer_).has_value();
+}
+
+void DdsActorChannel::RefuseLocked(const char* why, const std::string& what) {
+  ++refused_[why];
+  int64_t repeats = 0;
+  if (refusals_[why].Due(&repeats))
+    spdlog::warn("refused {}: {} ({} more since the last warning of this reason)", what, why,
+                 repeats);
+}
+
+// Whether a new learner's RunSpec could drive this actor: the worlds and the policy it has.
+bool DdsActorChannel::CompatibleLocked(const RunSpec& s) const {
+  return s.obs_size == spec_.obs_size && s.act_size == spec_.act_size &&
+         s.config.algorithm() == spec_.config.algorithm() &&
+         s.config.network().SerializeAsString() == spec_.config.network().SerializeAsString() &&
+         s.scenario.SerializeAsString() == spec_.scenario.SerializeAsString();
+}
+
+void DdsActorChannel::AdoptLocked(PendingSpec p) {
+  if (joined_)
+    spdlog::info("learner {:016x} is gone; following learner {:016x}", spec_.learner,
+                 p.spec.learner);
+  num_weights_ = p.num_weights;
+  state_floats_ = 2 * static_cast<size_t>(p.spec.config.network().lstm_size());
+  spec_ = std::move(p.spec);
+  learner_ = p.from;
+  learner_writer_ = p.writer;
+  first_weights_ = true;  // taken whatever their version
+  joined_ = true;
+  pending_specs_.clear();
+  auto it = pending_weights_.find(p.from);
+  if (it != pending_weights_.end() &&
+      SnapshotRefusal(*it->second.policy, num_weights_, spec_.obs_size) == nullptr)
+    OfferLocked(std::move(it->second.policy));
+  pending_weights_.clear();
+}
+
+void DdsActorChannel::TakeSpecLocked(const swarm_wire_RunSpec& w, const dds_sample_info_t& info) {
+  if (w.run_id == nullptr || run_id_ != w.run_id) {
+    RefuseLocked("run-id", "a RunSpec of another run");
+    return;
+  }
+  const dds_entity_t reader = spec_reader_.entity.get();
+  const std::optional<Guid> from = MatchedWriter(reader, info.publication_handle);
+  if (!from) {
+    RefuseLocked("writer-gone", "a RunSpec whose writer has gone");
+    return;
+  }
+  if (joined_ && *from == learner_) {  // the learner's again (perhaps rediscovered)
+    learner_writer_ = info.publication_handle;
+    return;
+  }
+  std::optional<RunSpec> s = FromWire(w);
+  if (!s) {
+    RefuseLocked("runspec-unreadable", "a RunSpec");
+    return;
+  }
+  const std::string what =
+      fmt::format("the RunSpec of learner {:016x} from participant {}", s->learner, Hex(*from));
+  int64_t num_weights = 0;
+  try {
+    if (check_) check_(*s);
+    num_weights = GaussianPolicy::CountWeights(*s);
+  } catch (const std::exception& e) {
+    RefuseLocked("runspec-invalid", fmt::format("{} ({})", what, e.what()));
+    return;
+  }
+  if (joined_ && !CompatibleLocked(*s)) {
+    RefuseLocked("runspec-mismatch",
+                 what + ", whose scenario, network or sizes are not this actor's");
+    return;
+  }
+  if (joined_ && LearnerAliveLocked())
+    RefuseLocked("foreign-runspec",
+                 fmt::format("{} while learner {:016x} is alive", what, spec_.learner));
+  // It waits (counted once) until the learner goes: the newest of each participant, and at
+  // most kPending participants, those whose writer has gone dropped first, then the oldest.
+  if (pending_specs_.size() >= kPending && !pending_specs_.contains(*from)) {
+    auto drop = pending_specs_.begin();
+    for (auto it = pending_specs_.begin(); it != pending_specs_.end(); ++it) {
+      const bool gone = !MatchedWriter(reader, it->second.writer);
+      if (gone || it->second.arrival < drop->second.arrival) drop = it;
+      if (gone) break;
+    }
+    pending_specs_.erase(drop);
+  }
+  pending_specs_[*from] =
+      PendingSpec{std::move(*s), *from, info.publication_handle, num_weights, ++arrivals_};
+}
+
+void DdsActorChannel::PollSpecsLocked() {
+  const dds_entity_t reader = spec_reader_.entity.get();
+  for (int i = 0; i < kWeightsDepth; ++i)  // what the reader holds, then the next poll
+    if (!TakeOne<swarm_wire_RunSpec>(
+            reader, "dds_take RunSpec",
+            [&](const swarm_wire_RunSpec& w, const dds_sample_info_t& info) {
+              TakeSpecLocked(w, info);
+            }))
+      break;
+  if (pending_specs_.empty() || (joined_ && LearnerAliveLocked())) return;
+  // The newest RunSpec whose writer is still there: a restarted learner's, not one that came
+  // and went.
+  const PendingSpec* best = nullptr;
+  for (const auto& [from, p] : pending_specs_)
+    if ((best == nullptr || p.arrival > best->arrival) && MatchedWriter(reader, p.writer))
+      best = &p;
+  if (best == nullptr) {
+    pending_specs_.clear();
+    return;
+  }
+  PendingSpec chosen = *best;
+  AdoptLocked(std::move(chosen));
+}
+
+bool DdsActorChannel::OfferLocked(std::shared_ptr<PolicySnapshot> p) {
+  if (policy_ && !first_weights_ && p->version <= policy_->version) {
+    RefuseLocked("version-back", fmt::format("weights v{} after v{} from the same learner",
+                                             p->version, policy_->version));
+    return false;
+  }
+  if (first_weights_ && policy_) restarted_ = true;  // a new learner's, whatever the version
+  first_weights_ = false;
+  policy_ = std::move(p);
+  return true;
+}
+
 bool DdsActorChannel::WaitRunSpec(RunSpec* spec, const std::atomic<bool>& stop) {
   while (!closed_ && !stop) {
-    bool got = false;
-    TakeOne<swarm_wire_RunSpec>(
-        spec_reader_.entity.get(), "dds_take RunSpec", [&](const swarm_wire_RunSpec& w) {
-          if (w.run_id == nullptr || run_id_ != w.run_id) return;
-          RunSpec s;
-          s.run_id = w.run_id;
-          s.learner = w.learner;
-          s.obs_size = static_cast<int>(w.obs_size);
-          s.act_size = static_cast<int>(w.act_size);
-          if (!s.scenario.ParseFromArray(w.scenario._buffer,
-                                         static_cast<int>(w.scenario._length)) ||
-              !s.config.ParseFromArray(w.config._buffer, static_cast<int>(w.config._length)))
-            return;
-          *spec = std::move(s);
-          got = true;
-        });
-    if (got) {
-      state_floats_ = 2 * static_cast<size_t>(spec->config.network().lstm_size());
-      return true;
+    {
+      std::lock_guard lock(mu_);
+      PollSpecsLocked();
+      if (joined_) {
+        *spec = spec_;
+        return true;
+      }
     }
     spec_wait_.Wait(std::chrono::milliseconds(200));
   }
   return false;
 }
 
-bool DdsActorChannel::PollWeights() {
+bool DdsActorChannel::PollLocked() {
+  PollSpecsLocked();
+  if (!joined_) return false;  // weights wait in the reader until there is a RunSpec
   bool any = false;
-  while (TakeOne<swarm_wire_PolicyWeights>(weights_reader_.entity.get(), "dds_take PolicyWeights",
-                                           [&](const swarm_wire_PolicyWeights& w) {
-                                             if (w.run_id == nullptr || run_id_ != w.run_id) return;
-                                             auto p = std::make_shared<PolicySnapshot>();
-                                             p->version = w.version;
-                                             p->fragment_samples = w.fragment_samples;
-                                             // NaN or out of range from a stray writer: 0-1.
-                                             p->progress = std::isfinite(w.progress)
-                                                               ? std::clamp(w.progress, 0.0f, 1.0f)
-                                                               : 0.0f;
-                                             p->weights = Copy(w.weights);
-                                             p->obs_mean = Copy(w.obs_mean);
-                                             p->obs_inv_std = Copy(w.obs_inv_std);
-                                             std::lock_guard lock(mu_);
-                                             if (policy_ && p->version <= policy_->version)
-                                               restarted_ = true;
-                                             policy_ = std::move(p);
-                                             any = true;
-                                           })) {
+  const dds_entity_t reader = weights_reader_.entity.get();
+  while (TakeOne<swarm_wire_PolicyWeights>(
+      reader, "dds_take PolicyWeights",
+      [&](const swarm_wire_PolicyWeights& w, const dds_sample_info_t& info) {
+        if (w.run_id == nullptr || run_id_ != w.run_id) {
+          RefuseLocked("run-id", "weights of another run");
+          return;
+        }
+        auto p = FromWire(w);
+        const std::string what = fmt::format("weights v{}", p->version);
+        if (const char* why = SnapshotRefusal(*p, num_weights_, spec_.obs_size)) {
+          RefuseLocked(why, what);
+          return;
+        }
+        const std::optional<Guid> from = MatchedWriter(reader, info.publication_handle);
+        if (!from) {  // e.g. a learner's last weights, taken after it exited
+          RefuseLocked("writer-gone", what + " whose writer has gone");
+          return;
+        }
+        if (*from == learner_) {
+          any |= OfferLocked(std::move(p));
+          return;
+        }
+        // Not the learner's: counted, and kept in case it is a restarted learner's whose
+        // RunSpec has not come yet or waits for the old learner to go.
+        RefuseLocked("not-learner",
+                     fmt::format("{} from participant {}, not the learner", what, Hex(*from)));
+        if (pending_weights_.size() >= kPending && !pending_weights_.contains(*from)) {
+          auto oldest = pending_weights_.begin();
+          for (auto it = pending_weights_.begin(); it != pending_weights_.end(); ++it)
+            if (it->second.arrival < oldest->second.arrival) oldest = it;
+          pending_weights_.erase(oldest);
+        }
+        pending_weights_[*from] = PendingWeights{std::move(p), ++arrivals_};
+      })) {
   }
   return any;
 }
 
 std::shared_ptr<const PolicySnapshot> DdsActorChannel::LatestPolicy() {
-  PollWeights();
   std::lock_guard lock(mu_);
+  PollLocked();
   restarted_ = false;
   return policy_;
 }
@@ -386,9 +572,9 @@ std::shared_ptr<const PolicySnapshot> DdsActorChannel::WaitPolicy(
     int64_t version, std::chrono::milliseconds timeout) {
   const auto start = Clock::now();
   while (!closed_) {
-    PollWeights();
     {
       std::lock_guard lock(mu_);
+      PollLocked();
       if (policy_ && (policy_->version >= version || restarted_)) {
         restarted_ = false;
         return policy_;
@@ -404,9 +590,20 @@ std::shared_ptr<const PolicySnapshot> DdsActorChannel::WaitPolicy(
       }
       wait = std::min(wait, left);
     }
-    weights_wait_.Wait(wait);
+    bool joined;
+    {
+      std::lock_guard lock(mu_);
+      joined = joined_;
+    }
+    // Before a RunSpec, weights stay in their reader (whose wait would not block).
+    (joined ? weights_wait_ : spec_wait_).Wait(wait);
   }
   return nullptr;
+}
+
+std::map<std::string, int64_t> DdsActorChannel::Refused() {
+  std::lock_guard lock(mu_);
+  return refused_;
 }
 
 bool DdsActorChannel::LearnerPresent() {

@@ -7,16 +7,21 @@
 // per agent, so nothing is lost by the cut); the episode returns travel with part 0.
 #pragma once
 
+#include <array>
 #include <atomic>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "common/channel.h"
 #include "common/dds/dds.h"
 #include "common/log.h"
+
+struct swarm_wire_RunSpec;  // idl/swarm.h
 
 namespace swarm {
 
@@ -48,6 +53,7 @@ class DdsLearnerChannel : public LearnerChannel {
   std::vector<ActorStatus> Actors() override;
   std::map<std::string, int64_t> Rejected() override;
   bool loopback_default() const { return participant_.loopback_default(); }
+  const std::string& security() const { return participant_.security(); }
 
   // Trajectory samples the learner queues for `spec`: one buffer's worth of parts. More
   // only ages (a part that waits longer than max_policy_lag updates is dropped at intake),
@@ -75,9 +81,20 @@ class DdsLearnerChannel : public LearnerChannel {
 // without it (the actors see the learner's lease end).
 bool CloseWithin(std::unique_ptr<DdsLearnerChannel> channel, std::chrono::milliseconds limit);
 
+// The actor's end. It acts only on weights it can trust as far as DDS without security lets
+// it tell: from the participant that published the RunSpec it accepted (the learner), of
+// the run's sizes, finite and within SnapshotRefusal's bounds, and with a version above the
+// last one that learner sent. A RunSpec from another participant waits while the learner's
+// RunSpec writer is matched (alive), and is taken for a restarted learner once it is gone
+// (closed, or its lease ended: 10 s after a kill). Everything refused is counted by reason
+// (Refused) and warned of, rate-limited.
 class DdsActorChannel : public ActorChannel {
  public:
-  DdsActorChannel(const std::string& run_id, uint64_t incarnation, dds_domainid_t domain = 0);
+  // Throws (any std::exception) when a RunSpec is not one to act on; its message is logged.
+  using SpecCheck = std::function<void(const RunSpec&)>;
+  // `check` (may be empty) runs on every RunSpec before it is accepted.
+  DdsActorChannel(const std::string& run_id, uint64_t incarnation, dds_domainid_t domain = 0,
+                  SpecCheck check = {});
   ~DdsActorChannel() override;
 
   // Waits for the run's RunSpec: false when `stop` is set or the channel is closed first.
@@ -98,27 +115,78 @@ class DdsActorChannel : public ActorChannel {
   void Heartbeat(const ActorStatus& status) override;
   // Whether a learner's trajectory reader is matched now.
   bool LearnerPresent() override;
+  // Weights and RunSpecs refused, by reason: "run-id", "not-learner", "weights-size",
+  // "normaliser-size", "non-finite", "absurd", "version-back", "foreign-runspec",
+  // "runspec-mismatch", "runspec-unreadable", "runspec-invalid", "writer-gone".
+  std::map<std::string, int64_t> Refused() override;
   static constexpr int kWriterDepth = 1;  // trajectory samples per actor not yet acknowledged
+  // RunSpec and weights samples the readers keep until taken: another writer's burst does not
+  // push out the learner's latest before the actor sees it.
+  static constexpr int kWeightsDepth = 8;
+
+  using Guid = std::array<uint8_t, 16>;  // a DDS participant
 
  private:
   // Waits while no learner is there; false once closed.
   bool WaitForLearner();
-  // Takes any new weights sample; true when one was taken.
-  bool PollWeights();
+  // Takes any new RunSpec and weights samples; true when new weights were accepted. Holds mu_.
+  bool PollLocked();
+  void PollSpecsLocked();
+  // A RunSpec of another participant, waiting for the learner to go.
+  struct PendingSpec {
+    RunSpec spec;
+    Guid from;
+    uint64_t writer;      // its RunSpec writer's handle
+    int64_t num_weights;  // GaussianPolicy::CountWeights(spec)
+    int64_t arrival;      // order of arrival
+  };
+  struct PendingWeights {
+    std::shared_ptr<PolicySnapshot> policy;
+    int64_t arrival;
+  };
+  // Makes `p` the learner's RunSpec; the waiting weights of its participant are its first.
+  void AdoptLocked(PendingSpec p);
+  bool CompatibleLocked(const RunSpec& s) const;
+  // One RunSpec sample: ignored (the learner's), refused, or waiting in pending_specs_.
+  void TakeSpecLocked(const swarm_wire_RunSpec& w, const dds_sample_info_t& info);
+  // Accepts checked weights from the learner unless their version goes back; true when
+  // accepted.
+  bool OfferLocked(std::shared_ptr<PolicySnapshot> p);
+  bool LearnerAliveLocked();
+  void RefuseLocked(const char* why, const std::string& what);
+  // The participant of the writer `handle` that `reader` matches, none when it is gone.
+  static std::optional<Guid> MatchedWriter(dds_entity_t reader, uint64_t handle);
 
   std::string run_id_;
   uint64_t incarnation_;
+  SpecCheck check_;
   dds::Participant participant_;
   dds::Endpoint spec_reader_, weights_reader_, trajectory_writer_, status_writer_;
   dds::DataWait spec_wait_, weights_wait_;
   std::atomic<bool> closed_{false};
   std::mutex mu_;
   std::shared_ptr<const PolicySnapshot> policy_;
-  // Weights not newer than the last ones: a new learner (one learner publishes each version
-  // once, in order). Cleared when a caller gets them.
+  // The policy is a new learner's first, perhaps not newer than the last one's. Cleared
+  // when a caller gets it.
   bool restarted_ = false;
+  bool first_weights_ = false;  // none yet from the accepted learner
   uint64_t sequence_ = 0;
   size_t state_floats_ = 0;  // recurrent state per agent, from the RunSpec
+  // The accepted learner: its RunSpec, weight count, participant and RunSpec writer.
+  bool joined_ = false;
+  RunSpec spec_;
+  int64_t num_weights_ = 0;
+  Guid learner_{};
+  uint64_t learner_writer_ = 0;
+  // RunSpecs of other participants (the newest of each), and the latest weights of other
+  // participants, for a restarted learner whose weights arrive before its RunSpec or wait
+  // for the old learner to go: kPending each at most, the oldest dropped first.
+  static constexpr size_t kPending = 4;
+  std::map<Guid, PendingSpec> pending_specs_;
+  std::map<Guid, PendingWeights> pending_weights_;
+  int64_t arrivals_ = 0;
+  std::map<std::string, int64_t> refused_;
+  std::map<std::string, log::RateLimited> refusals_;  // warnings, per reason
 };
 
 }  // namespace swarm

@@ -1,7 +1,10 @@
 #include "common/dds/dds.h"
 
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 
@@ -75,10 +78,53 @@ Participant::Participant(dds_domainid_t domain) {
       domains[domain] = domain_;
     }
   }
-  participant_ =
-      Entity(dds_create_participant(domain, nullptr, nullptr),
-             loopback_ ? "dds_create_participant"
-                       : std::string("dds_create_participant (CYCLONEDDS_URI=") + uri + ")");
+  security_ = SecurityDir();
+  Qos qos;
+  if (!security_.empty()) SetSecurity(security_, &qos);
+  std::string what = loopback_ ? "dds_create_participant"
+                               : std::string("dds_create_participant (CYCLONEDDS_URI=") + uri + ")";
+  if (!security_.empty()) what += " with DDS Security from " + security_;
+  participant_ = Entity(dds_create_participant(domain, qos.get(), nullptr), what);
+}
+
+std::string SecurityDir() {
+  const char* dir = std::getenv("SWARM_SECURITY");
+  return dir == nullptr ? "" : dir;
+}
+
+void SetSecurity(const std::string& dir, Qos* qos) {
+  std::error_code ec;
+  const std::filesystem::path base = std::filesystem::absolute(dir, ec);
+  auto file = [&](const char* name) {
+    const std::filesystem::path f = base / name;
+    std::ifstream in(f);
+    if (!in)
+      throw DdsError("SWARM_SECURITY=" + dir + ": cannot read " + f.string() + " (" +
+                     std::strerror(errno) + "); ./swarm certs DIR makes an identity directory");
+    return "file:" + f.string();
+  };
+  struct Prop {
+    const char* name;
+    std::string value;
+  };
+  const Prop props[] = {
+      {"dds.sec.auth.library.path", "dds_security_auth"},
+      {"dds.sec.auth.library.init", "init_authentication"},
+      {"dds.sec.auth.library.finalize", "finalize_authentication"},
+      {"dds.sec.auth.identity_ca", file("ca.pem")},
+      {"dds.sec.auth.identity_certificate", file("identity.pem")},
+      {"dds.sec.auth.private_key", file("key.pem")},
+      {"dds.sec.access.library.path", "dds_security_ac"},
+      {"dds.sec.access.library.init", "init_access_control"},
+      {"dds.sec.access.library.finalize", "finalize_access_control"},
+      {"dds.sec.access.permissions_ca", file("ca.pem")},
+      {"dds.sec.access.governance", file("governance.p7s")},
+      {"dds.sec.access.permissions", file("permissions.p7s")},
+      {"dds.sec.crypto.library.path", "dds_security_crypto"},
+      {"dds.sec.crypto.library.init", "init_crypto"},
+      {"dds.sec.crypto.library.finalize", "finalize_crypto"},
+  };
+  for (const Prop& p : props) dds_qset_prop(qos->get(), p.name, p.value.c_str());
 }
 
 Qos::Qos() : qos_(dds_create_qos()) {
@@ -130,7 +176,13 @@ Endpoint Make(bool writer, const Participant& p, const dds_topic_descriptor_t* t
   } else {
     e.group = Entity(dds_create_subscriber(p.get(), group_qos.get(), nullptr),
                      "dds_create_subscriber for " + topic);
-    e.entity = Entity(dds_create_reader(e.group.get(), e.topic.get(), topic_qos.get(), nullptr),
+    // A reader of the latest value may keep more than one: samples of other writers of the
+    // same instance then do not replace the one it waits for before it takes them.
+    Qos reader_qos;
+    SetTopicQos(kind, depth, &reader_qos);
+    if (kind == TopicQos::kLatest && depth > 1)
+      dds_qset_history(reader_qos.get(), DDS_HISTORY_KEEP_LAST, depth);
+    e.entity = Entity(dds_create_reader(e.group.get(), e.topic.get(), reader_qos.get(), nullptr),
                       "dds_create_reader for " + topic);
   }
   return e;

@@ -44,20 +44,35 @@ class Entity {
 // and message, fragment and socket-buffer sizes for 64-256 KiB samples (FACTS.md).
 const char* LoopbackConfig();
 
+class Qos;
+
+// The DDS Security identity directory of this process: SWARM_SECURITY (every binary's
+// --security DIR sets it), empty when unset (no security).
+std::string SecurityDir();
+// Sets the participant QoS properties of Cyclone's security plugins (authentication, access
+// control, cryptography) from an identity directory as ./swarm certs writes it: ca.pem,
+// identity.pem, key.pem, governance.p7s, permissions.p7s. Throws DdsError naming a file that
+// cannot be read.
+void SetSecurity(const std::string& dir, Qos* qos);
+
 // A domain participant. With CYCLONEDDS_URI set (and not empty) Cyclone reads it; otherwise
 // the domain is created from LoopbackConfig(), never from Cyclone's own default. Participants
-// of one process on one domain share that domain.
+// of one process on one domain share that domain. With SecurityDir() set, the participant
+// authenticates with that identity and obeys its governance and permissions.
 class Participant {
  public:
   explicit Participant(dds_domainid_t domain = 0);
   dds_entity_t get() const { return participant_.get(); }
   // Whether the built-in loopback configuration is in use.
   bool loopback_default() const { return loopback_; }
+  // The identity directory in use (empty: no security).
+  const std::string& security() const { return security_; }
 
  private:
   std::shared_ptr<Entity> domain_;
   Entity participant_;
   bool loopback_ = false;
+  std::string security_;
 };
 
 // The QoS of each topic (DESIGN.md): `kLatest` is reliable, transient-local, keep-last 1
@@ -79,7 +94,8 @@ class Qos {
   dds_qos_t* qos_;
 };
 
-// Fills `qos` for a topic of kind `kind`; `depth` bounds a stream's samples per instance.
+// Fills `qos` for a topic of kind `kind`; `depth` bounds a stream's samples per instance. A
+// kLatest reader keeps `depth` samples per instance when depth > 1 (writers keep 1).
 void SetTopicQos(TopicQos kind, int depth, Qos* qos);
 
 // A topic with its publisher or subscriber in `partition`, and one writer or reader.

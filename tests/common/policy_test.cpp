@@ -140,6 +140,25 @@ TEST(GaussianPolicy, SnapshotRoundTripCarriesTheRecurrentWeights) {
   EXPECT_FALSE(GaussianPolicy(5, 2, Net(0), &rng).Load(s));  // other shape: refused
 }
 
+// CountWeights counts without building: the same count as the policy built, for PPO and SAC,
+// feed-forward and recurrent, one layer and several.
+TEST(GaussianPolicy, CountWeightsIsTheBuiltPolicysCount) {
+  for (Algorithm algorithm : {PPO, SAC})
+    for (int lstm : {0, 5})
+      for (const std::vector<int>& hidden : {std::vector<int>{7}, std::vector<int>{6, 4, 3}}) {
+        RunSpec spec;
+        spec.obs_size = 11;
+        spec.act_size = 3;
+        spec.config.set_algorithm(algorithm);
+        for (int w : hidden) spec.config.mutable_network()->add_hidden(w);
+        spec.config.mutable_network()->set_lstm_size(lstm);
+        Rng rng(1);
+        const GaussianPolicy built(11, 3, spec.config.network(), &rng, algorithm == SAC);
+        EXPECT_EQ(GaussianPolicy::CountWeights(spec), built.num_weights())
+            << Algorithm_Name(algorithm) << " lstm " << lstm << " layers " << hidden.size();
+      }
+}
+
 TEST(NormalizeObservation, ScalesClipsOrCopies) {
   const float raw[4] = {1, 3, -100, 100}, mean[4] = {1, 1, 0, 0}, inv_std[4] = {2, 2, 1, 1};
   float x[4];

@@ -3,7 +3,7 @@
 add_executable(bad_publisher bad_publisher.cpp)
 target_link_libraries(bad_publisher PRIVATE swarm_dds)
 swarm_test(dds_channel_test channel_test.cpp swarm_dds)
-foreach(case train kill_actor late_actor kill_learner bad_input partitions netns)
+foreach(case train kill_actor late_actor kill_learner bad_input hostile_weights secure partitions netns)
   add_test(NAME Dds.${case}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration.sh ${case} ${PROJECT_BINARY_DIR}
                    ${PROJECT_SOURCE_DIR})

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "common/dds/dds.h"
+#include "common/policy.h"
 #include "idl/swarm.h"
 
 namespace swarm {
@@ -98,16 +99,27 @@ RunSpec Spec(const std::string& run) {
   return s;
 }
 
+// Good weights for Spec(run) at `version`.
+PolicySnapshot Weights(const std::string& run, int64_t version) {
+  PolicySnapshot p;
+  p.version = version;
+  p.weights.assign(GaussianPolicy::CountWeights(Spec(run)), 0.1f);
+  p.obs_mean = {0, 0, 0};
+  p.obs_inv_std = {1, 1, 1};
+  return p;
+}
+
 TEST(DdsChannel, RunSpecWeightsAndTrajectoriesCross) {
   unsetenv("CYCLONEDDS_URI");
+  unsetenv("SWARM_SECURITY");
   const std::string run = "transport-test-" + std::to_string(::getpid());
   DdsLearnerChannel learner(Spec(run));
   EXPECT_TRUE(learner.loopback_default());
   auto policy = std::make_shared<PolicySnapshot>();
   policy->version = 3;
-  policy->weights = {1, 2, 3};
-  policy->obs_mean = {0.5f};
-  policy->obs_inv_std = {2};
+  policy->weights.assign(GaussianPolicy::CountWeights(Spec(run)), 0.25f);
+  policy->obs_mean = {0.5f, 0, 1};
+  policy->obs_inv_std = {2, 1, 1};
   policy->fragment_samples = 777;
   policy->progress = 0.25f;
   learner.PublishPolicy(policy);
@@ -153,6 +165,7 @@ TEST(DdsChannel, RunSpecWeightsAndTrajectoriesCross) {
 
 TEST(DdsChannel, AnotherRunsPartitionIsNotSeen) {
   unsetenv("CYCLONEDDS_URI");
+  unsetenv("SWARM_SECURITY");
   const std::string run = "partition-test-" + std::to_string(::getpid());
   DdsLearnerChannel learner(Spec(run + "-a"));
   DdsActorChannel actor(run + "-b", 99);
@@ -167,28 +180,133 @@ TEST(DdsChannel, AnotherRunsPartitionIsNotSeen) {
   EXPECT_FALSE(actor.LearnerPresent());
 }
 
-// Weights from a writer that is not the learner, with a progress outside 0-1 or NaN: the
-// actor reads a progress in range (0 for NaN), never the value as sent.
-TEST(DdsChannel, AForeignProgressIsClampedToZeroToOne) {
+// A progress outside 0-1 or NaN: the actor reads a progress in range (0 for NaN), never the
+// value as sent.
+TEST(DdsChannel, AProgressOutOfRangeIsClampedToZeroToOne) {
   unsetenv("CYCLONEDDS_URI");
+  unsetenv("SWARM_SECURITY");
   const std::string run = "progress-test-" + std::to_string(::getpid());
-  dds::Participant p;
-  const dds::Endpoint w = dds::MakeWriter(p, &swarm_wire_PolicyWeights_desc, "swarm_PolicyWeights",
-                                          PartitionOf(run), dds::TopicQos::kLatest);
+  DdsLearnerChannel learner(Spec(run));
   DdsActorChannel actor(run, 77);
   const float sent[] = {std::nanf(""), 5.0f, -2.0f, 0.5f};
   const float want[] = {0.0f, 1.0f, 0.0f, 0.5f};
   for (int i = 0; i < 4; ++i) {
-    swarm_wire_PolicyWeights m{};
-    m.run_id = const_cast<char*>(run.c_str());
-    m.version = i + 1;
-    m.progress = sent[i];
-    dds::Check(dds_write(w.entity.get(), &m), "dds_write");
+    auto p = std::make_shared<PolicySnapshot>(Weights(run, i + 1));
+    p->progress = sent[i];
+    learner.PublishPolicy(p);
     const auto got = actor.WaitPolicy(i + 1, std::chrono::seconds(5));
     ASSERT_TRUE(got) << "version " << i + 1;
     EXPECT_EQ(got->version, i + 1);
     EXPECT_FLOAT_EQ(got->progress, want[i]) << "sent " << sent[i];
   }
+}
+
+// Waits until `actor` has refused `n` samples for `why`, 5 s at most.
+int64_t WaitRefused(DdsActorChannel* actor, const std::string& why, int64_t n) {
+  for (int i = 0; i < 250; ++i) {
+    actor->LatestPolicy();
+    if (actor->Refused()[why] >= n) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return actor->Refused()[why];
+}
+
+// Weights from the learner itself that an actor must not act on: each refused and counted by
+// reason, the policy it has kept.
+TEST(DdsChannel, TheActorRefusesBadWeightsFromTheLearner) {
+  unsetenv("CYCLONEDDS_URI");
+  unsetenv("SWARM_SECURITY");
+  const std::string run = "refuse-test-" + std::to_string(::getpid());
+  DdsLearnerChannel learner(Spec(run));
+  DdsActorChannel actor(run, 78);
+  std::atomic<bool> stop{false};
+  RunSpec got;
+  ASSERT_TRUE(actor.WaitRunSpec(&got, stop));
+  learner.PublishPolicy(std::make_shared<PolicySnapshot>(Weights(run, 5)));
+  ASSERT_TRUE(actor.WaitPolicy(5, std::chrono::seconds(5)));
+  auto bad = [&](const char* why, auto change, int64_t version = 6) {
+    PolicySnapshot p = Weights(run, version);
+    change(&p);
+    const int64_t before = actor.Refused()[why];
+    learner.PublishPolicy(std::make_shared<PolicySnapshot>(p));
+    EXPECT_EQ(WaitRefused(&actor, why, before + 1), before + 1) << why;
+    EXPECT_EQ(actor.LatestPolicy()->version, 5) << why;
+  };
+  bad("weights-size", [](PolicySnapshot* p) { p->weights.pop_back(); });
+  bad("normaliser-size", [](PolicySnapshot* p) { p->obs_mean.pop_back(); });
+  bad("non-finite", [](PolicySnapshot* p) { p->weights[3] = std::nanf(""); });
+  bad("absurd", [](PolicySnapshot* p) { p->weights[0] = 1e9f; });
+  bad("absurd", [](PolicySnapshot* p) { p->obs_inv_std[1] = 0; });
+  bad(
+      "version-back", [](PolicySnapshot*) {}, 4);
+  EXPECT_EQ(actor.Refused()["absurd"], 2);
+  // A good next version is taken.
+  learner.PublishPolicy(std::make_shared<PolicySnapshot>(Weights(run, 6)));
+  const auto next = actor.WaitPolicy(6, std::chrono::seconds(5));
+  ASSERT_TRUE(next);
+  EXPECT_EQ(next->version, 6);
+}
+
+// A participant that is not the learner: its weights and its RunSpec are refused while the
+// learner is alive; once the learner is gone, its RunSpec is taken for a restarted learner's.
+TEST(DdsChannel, WeightsAndRunSpecsFromAnotherParticipantWaitForTheLearnerToGo) {
+  unsetenv("CYCLONEDDS_URI");
+  unsetenv("SWARM_SECURITY");
+  const std::string run = "foreign-test-" + std::to_string(::getpid());
+  auto learner = std::make_unique<DdsLearnerChannel>(Spec(run));
+  learner->PublishPolicy(std::make_shared<PolicySnapshot>(Weights(run, 9)));
+  DdsActorChannel actor(run, 79);
+  ASSERT_TRUE(actor.WaitPolicy(9, std::chrono::seconds(5)));
+  // Plausible weights with a higher version from a bare writer: never acted on.
+  dds::Participant p;
+  const dds::Endpoint w = dds::MakeWriter(p, &swarm_wire_PolicyWeights_desc, "swarm_PolicyWeights",
+                                          PartitionOf(run), dds::TopicQos::kLatest);
+  std::vector<float> weights(GaussianPolicy::CountWeights(Spec(run)), 0.5f);
+  swarm_wire_PolicyWeights m{};
+  m.run_id = const_cast<char*>(run.c_str());
+  m.version = 1000;
+  m.weights = {static_cast<uint32_t>(weights.size()), static_cast<uint32_t>(weights.size()),
+               weights.data(), false};
+  dds::Check(dds_write(w.entity.get(), &m), "dds_write");
+  EXPECT_EQ(WaitRefused(&actor, "not-learner", 1), 1);
+  EXPECT_EQ(actor.LatestPolicy()->version, 9);
+  // A second learner of the same run while the first is alive: refused.
+  RunSpec other = Spec(run);
+  other.learner = 6;
+  auto second = std::make_unique<DdsLearnerChannel>(other);
+  second->PublishPolicy(std::make_shared<PolicySnapshot>(Weights(run, 2)));
+  EXPECT_EQ(WaitRefused(&actor, "foreign-runspec", 1), 1);
+  EXPECT_EQ(actor.LatestPolicy()->version, 9);
+  // The first learner goes: the second one's RunSpec and its weights (version 2, lower) are
+  // taken as a restarted learner's.
+  learner.reset();
+  const auto next = actor.WaitPolicy(10, std::chrono::seconds(5));
+  ASSERT_TRUE(next);
+  EXPECT_EQ(next->version, 2);
+  // The second learner's weights, refused while the first was alive, waited.
+  EXPECT_EQ(actor.Refused()["not-learner"], 2);
+}
+
+// A second learner whose RunSpec could not drive this actor (another scenario): refused at
+// once, and never followed, not even once the first learner is gone.
+TEST(DdsChannel, ARunSpecOfAnotherScenarioIsNeverFollowed) {
+  unsetenv("CYCLONEDDS_URI");
+  unsetenv("SWARM_SECURITY");
+  const std::string run = "mismatch-test-" + std::to_string(::getpid());
+  auto learner = std::make_unique<DdsLearnerChannel>(Spec(run));
+  learner->PublishPolicy(std::make_shared<PolicySnapshot>(Weights(run, 4)));
+  DdsActorChannel actor(run, 80);
+  ASSERT_TRUE(actor.WaitPolicy(4, std::chrono::seconds(5)));
+  RunSpec other = Spec(run);
+  other.learner = 7;
+  other.scenario.set_name("another");
+  DdsLearnerChannel second(other);
+  second.PublishPolicy(std::make_shared<PolicySnapshot>(Weights(run, 1)));
+  EXPECT_EQ(WaitRefused(&actor, "runspec-mismatch", 1), 1);
+  learner.reset();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(actor.LatestPolicy()->version, 4);
+  EXPECT_EQ(actor.Refused()["runspec-mismatch"], 1);  // counted once, not on every poll
 }
 
 }  // namespace

@@ -2,7 +2,7 @@
 # Integration tests with real processes: swarm_learner and swarm_actor over loopback DDS (or
 # in network namespaces this script creates), one case per call:
 #   integration.sh CASE BUILD_DIR SOURCE_DIR
-# CASE: train kill_actor late_actor kill_learner bad_input partitions netns
+# CASE: train kill_actor late_actor kill_learner bad_input hostile_weights secure partitions netns
 # Each case runs in its own DDS partition (run id) and temp directory, and kills what it
 # started on exit.
 set -euo pipefail
@@ -19,7 +19,7 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
-unset CYCLONEDDS_URI
+unset CYCLONEDDS_URI SWARM_SECURITY  # the cases choose; `secure` gives identities itself
 
 fail() {
   echo "FAIL ($case_): $*"; sleep 1
@@ -102,8 +102,8 @@ late_actor)
   wait_for 60 at_least "$work/run" updates 10 || fail "no updates"
   before=$(num "$work/run" version)
   actor a2
-  wait_for 10 grep -q "weights v" "$work/a2.log" || fail "the late actor got no weights"
-  line=$(grep "weights v" "$work/a2.log")
+  wait_for 10 grep -q "\[info\] weights v" "$work/a2.log" || fail "the late actor got no weights"
+  line=$(grep "\[info\] weights v" "$work/a2.log")
   got=$(sed -n 's/.*weights v\([0-9]*\) after.*/\1/p' <<< "$line")
   ms=$(sed -n 's/.*after \([0-9]*\) ms.*/\1/p' <<< "$line")
   echo "late actor: weights v$got (learner was at v$before) after $ms ms from its start"
@@ -169,6 +169,83 @@ bad_input)
   done
   grep -q '"weights_finite": true' "$work/run/status.json" || fail "weights not finite"
   sed -n 's/.*"rejected": \(.*\)}/\1/p' "$work/run/status.json"
+  ;;
+hostile_weights)
+  # Without security: a participant that is not the learner publishes NaN weights with the
+  # run's id, the learner's weight count and a version 1000 above the learner's, ten times a
+  # second for 5 s, then weights of the wrong size, plausible finite weights, a RunSpec of
+  # another learner and one with a negative arena size. The actors act on none of it (their status counts each refusal),
+  # the learner rejects no fragment as non-finite, and training goes on.
+  learner "$work/run" --steps 100000000
+  mkdir -p "$work/a1" "$work/a2"
+  actor a1 --status "$work/a1/status.json"
+  actor a2 --status "$work/a2/status.json"
+  wait_for 60 at_least "$work/run" updates 5 || fail "no updates"
+  nonfinite=$(num "$work/run" non-finite)
+  "$build/tests/dds/bad_publisher" "$run" weights > "$work/bad.log" 2>&1 || fail "bad_publisher failed"
+  u=$(num "$work/run" updates)
+  wait_for 30 at_least "$work/run" updates $((u + 5)) || fail "training stopped"
+  sleep 1.5  # a heartbeat's status file after the last refusal
+  [ "$(num "$work/run" non-finite)" -eq "$nonfinite" ] || fail "the learner rejected $(( $(num "$work/run" non-finite) - nonfinite )) fragments as non-finite"
+  # The hostile's lowest version: the learner's latest when it started, + 1000.
+  hostile=$(sed -n 's/.*sent NaN weights v\([0-9]*\).*/\1/p' "$work/bad.log" | head -n 1)
+  [ -n "$hostile" ] || fail "bad_publisher sent no NaN weights"
+  for a in a1 a2; do
+    v=$(num "$work/$a" policy_version)
+    [ "$v" -lt "$hostile" ] || fail "$a acts on v$v, a hostile version (from v$hostile)"
+    for why in non-finite weights-size not-learner foreign-runspec runspec-invalid; do
+      [ "$(num "$work/$a" "$why")" -ge 1 ] || fail "$a counted no $why refusal: $(cat "$work/$a/status.json")"
+    done
+    grep -q "\[warning\] refused weights v.*: non-finite" "$work/$a.log" || fail "$a did not warn of the NaN weights"
+    echo "$a: policy v$v (the hostile's from v$hostile); $(sed -n 's/.*"refused": \({.*}\)}/\1/p' "$work/$a/status.json")"
+  done
+  echo "learner: non-finite fragments $nonfinite before and after; $(num "$work/run" updates) updates"
+  ;;
+secure)
+  # DDS Security (./swarm certs): a learner and two actors with their identities train;
+  # a participant without an identity reads nothing and injects nothing; one with the
+  # actor identity cannot publish weights or a RunSpec. Nothing of theirs is counted
+  # anywhere, and the MCR rises as in the plain run.
+  bash "$src/tools/certs.sh" "$work/certs" > "$work/certs.log" 2>&1 || fail "certs failed"
+  learner "$work/run" --steps 100000000 --security "$work/certs/learner"
+  mkdir -p "$work/a1" "$work/a2"
+  actor a1 --status "$work/a1/status.json" --security "$work/certs/actor"
+  SWARM_SECURITY="$work/certs/actor" actor a2 --status "$work/a2/status.json"
+  wait_for 60 at_least "$work/run" updates 5 || fail "no updates"
+  grep -q "DDS Security from $work/certs/learner" "$work/run.log" || fail "the learner did not say it is secure"
+  # The learner's rejections but policy lag, which normal training has too.
+  rejected() { sed -n 's/.*"rejected": \({[^}]*}\).*/\1/p' "$work/run/status.json" |
+    sed 's/"policy-lag": [0-9]*,\{0,1\} \{0,1\}//'; }
+  before=$(rejected)
+  # No identity: no RunSpec (it cannot read), and what it writes blind reaches nobody.
+  if "$build/tests/dds/bad_publisher" "$run" weights > "$work/plain.log" 2>&1; then
+    fail "a participant without an identity read the run"; fi
+  grep -q "no RunSpec or no weights" "$work/plain.log" || fail "plain: $(tail -n 3 "$work/plain.log")"
+  "$build/tests/dds/bad_publisher" "$run" weights --blind > "$work/blind-w.log" 2>&1 || fail "blind weights: $(tail -n 3 "$work/blind-w.log")"
+  if "$build/tests/dds/bad_publisher" "$run" 16 --blind > "$work/blind-t.log" 2>&1; then
+    fail "a participant without an identity found the learner's trajectory reader"; fi
+  grep -q "no learner on run" "$work/blind-t.log" || fail "blind trajectories: $(tail -n 3 "$work/blind-t.log")"
+  # The actor identity: it reads the run, but may write neither topic.
+  status=0
+  SWARM_SECURITY="$work/certs/actor" "$build/tests/dds/bad_publisher" "$run" weights > "$work/as-actor.log" 2>&1 || status=$?
+  [ "$status" -eq 3 ] || fail "with the actor identity: status $status, want 3: $(tail -n 3 "$work/as-actor.log")"
+  for topic in swarm_PolicyWeights swarm_RunSpec; do
+    grep -q "cannot write $topic: .*Not Allowed By Security" "$work/as-actor.log" || fail "the actor identity could write $topic"
+  done
+  u=$(num "$work/run" updates)
+  wait_for 30 at_least "$work/run" updates $((u + 5)) || fail "training stopped"
+  sleep 1.5
+  [ "$(rejected)" = "$before" ] || fail "the learner counted rejections: $before -> $(rejected)"
+  [ "$(num "$work/run" incarnations)" -eq 2 ] || fail "fragments from $(num "$work/run" incarnations) incarnations, want 2"
+  for a in a1 a2; do
+    grep -q '"refused": {}' "$work/$a/status.json" || fail "$a refused something: $(cat "$work/$a/status.json")"
+  done
+  kill -INT "$learner_pid"
+  wait "$learner_pid" || fail "the learner did not stop cleanly"
+  read -r first last < <(awk -F, 'NR > 1 && $2 != "nan" { v[n++] = $2 }
+    END { s = 0; for (i = n - 5; i < n; ++i) s += v[i]; print v[0], s / 5 }' "$work/run/metrics.csv")
+  awk -v a="$first" -v b="$last" 'BEGIN { exit !(b > a + 20) }' || fail "MCR did not rise: $first -> $last"
+  echo "secure: $(num "$work/run" updates) updates from 2 actors, MCR $first -> $last; rejected $before before and after; actors refused nothing"
   ;;
 partitions)
   # Two runs on one domain, different partitions: neither sees the other's data.

@@ -8,6 +8,8 @@
 #   network disconnect for 20 s      that actor is gone and unhealthy, and contributes again
 #                                    after `docker network connect`
 #   compose down -v                  nothing of the project is left
+#   --secure, 2 actors               they train over DDS Security; a container without an
+#                                    identity on the network gets nothing
 #   compose.sh SOURCE_DIR
 # Skips (exit 77, with a loud line) when no Docker daemon answers or no compose is installed.
 set -euo pipefail
@@ -37,7 +39,12 @@ export SWARM_LEARNER_IP="10.232.$octet.2" SWARM_RUN=deploytest SWARM_STEPS=10000
 export SWARM_STALL_S=5 SWARM_CONFIG_EXTRA=$'envs_per_actor: 1\ncheckpoint_every: 5'
 run_dir=/runs/$SWARM_RUN
 compose() { "${compose_cmd[@]}" -p "$project" -f "$src/deploy/docker-compose.yml" "$@"; }
-cleanup() { compose down -v -t 5 > /dev/null 2>&1 || true; }
+certs=$(mktemp -d /tmp/swarm-deploy-certs-XXXXXX)
+cleanup() {
+  docker rm -f "$project-plain" > /dev/null 2>&1 || true
+  compose down -v -t 5 > /dev/null 2>&1 || true
+  rm -rf "$certs"
+}
 trap cleanup EXIT
 trap 'exit 130' INT TERM HUP  # through the EXIT trap: ctest's timeout, ^C
 
@@ -180,4 +187,29 @@ left="$(docker ps -aq --filter "$filter")$(docker network ls -q --filter "$filte
 new_volumes=$(comm -13 <(echo "$volumes_before") <(docker volume ls -q | sort))
 [ -z "$new_volumes" ] || fail "volumes left after down -v: $new_volumes"
 step "compose down -v: no container, network or volume left"
+
+# 8. --secure (docker-compose.secure.yml): ./swarm certs' identities mounted read-only; two
+# actors train over DDS Security, and a container without an identity on the same network
+# never gets the run.
+SWARM_CERTS=$certs/ids
+export SWARM_CERTS
+bash "$src/tools/certs.sh" "$SWARM_CERTS" > /dev/null || fail "tools/certs.sh failed"
+secure=(-f "$src/deploy/docker-compose.yml" -f "$src/deploy/docker-compose.secure.yml")
+t=$SECONDS
+"${compose_cmd[@]}" -p "$project" "${secure[@]}" up -d --scale actor=2 > /dev/null 2>&1 \
+  || fail "secure compose up failed: $("${compose_cmd[@]}" -p "$project" "${secure[@]}" up -d --scale actor=2 2>&1 | tail -n 3)"
+wait_for 180 at_least updates 10 || fail "secure: no 10 updates within 180 s ($(num updates))"
+wait_for 60 equals incarnations 2 || fail "secure: fragments from $(num incarnations) incarnations, want 2"
+grep -q "DDS Security from /run/secrets/swarm" <<< "$(learner_log)" || fail "secure: the learner did not use its identity"
+step "secure up --scale actor=2: $(num updates) updates from 2 incarnations in $((SECONDS - t)) s"
+docker run -d --name "$project-plain" --network "${project}_swarm" -e SWARM_RUN="$SWARM_RUN" \
+  "${SWARM_IMAGE:-swarm:latest}" actor > /dev/null || fail "cannot start a container without an identity"
+sleep 15
+plain_log=$(docker logs "$project-plain" 2>&1)
+docker rm -f "$project-plain" > /dev/null 2>&1 || true
+grep -q "waiting for run" <<< "$plain_log" || fail "the container without an identity did not start: $plain_log"
+! grep -q "weights v" <<< "$plain_log" || fail "a container without an identity got the weights"
+equals incarnations 2 || fail "secure: fragments from $(num incarnations) incarnations after the plain container, want 2"
+step "a container without an identity, 15 s on the network: no RunSpec, no weights; the learner still sees 2 incarnations"
+compose down -v -t 30 > /dev/null 2>&1 || fail "compose down -v failed"
 echo "PASS (Deploy.compose) in $((SECONDS - started)) s"
