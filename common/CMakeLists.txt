@@ -10,7 +10,9 @@ add_library(swarm_nn STATIC nn/adam.cpp nn/dense.cpp nn/gaussian.cpp nn/gemm.cpp
                             nn/lstm.cpp nn/mlp.cpp nn/parameters.cpp nn/schedule.cpp)
 target_link_libraries(swarm_nn PUBLIC swarm_common Eigen3::Eigen)
 # GCC 12 warns falsely inside Eigen's AVX-512 intrinsics (maybe-uninitialized).
-target_compile_options(swarm_nn PUBLIC -Wno-maybe-uninitialized)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(swarm_nn PUBLIC -Wno-maybe-uninitialized)
+endif()
 
 # The Gaussian policy as actors and the learner run it.
 add_library(swarm_policy STATIC policy.cpp)

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 
 #include "common/log.h"
 
@@ -62,6 +63,23 @@ bool WriteFileAtomicallyOrLog(const std::string& path, std::string_view bytes) {
   const std::string error = WriteFileAtomically(path, bytes);
   if (!error.empty()) spdlog::error("{}", error);
   return error.empty();
+}
+
+std::string ReadRegularFile(const std::string& path, uintmax_t max_bytes, std::string* bytes) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    return path + (std::filesystem::exists(path, ec) ? ": not a regular file" : ": no such file");
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) return path + ": " + ec.message();
+  if (size > max_bytes)
+    return path + ": " + std::to_string(size) + " bytes, more than the " +
+           std::to_string(max_bytes >> 20) + " MiB such a file may have";
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return path + ": cannot open the file";
+  bytes->resize(size);
+  in.read(bytes->data(), static_cast<std::streamsize>(size));
+  if (in.gcount() != static_cast<std::streamsize>(size)) return path + ": read failed";
+  return "";
 }
 
 }  // namespace swarm

@@ -3,6 +3,7 @@
 // replays all go through it.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -12,5 +13,10 @@ namespace swarm {
 std::string WriteFileAtomically(const std::string& path, std::string_view bytes);
 // The same for the tools' outputs: logs what failed as an error; whether it succeeded.
 bool WriteFileAtomicallyOrLog(const std::string& path, std::string_view bytes);
+
+// Files are read back the same careful way: `path` must be a regular file of at most
+// `max_bytes` (a device such as /dev/zero or a FIFO would be read for ever). Returns "" and
+// fills `bytes`, else what is wrong ("PATH: reason").
+std::string ReadRegularFile(const std::string& path, uintmax_t max_bytes, std::string* bytes);
 
 }  // namespace swarm

@@ -59,7 +59,12 @@ void GaussianPolicy::Register(nn::ParameterSet* params) {
   if (!squashed_) params->Add(&log_std_);
 }
 
-const char* SnapshotRefusal(const PolicySnapshot& s, int64_t num_weights, int obs_size) {
+int LogStdWeights(const RunSpec& spec) {
+  return spec.config.algorithm() == SAC ? 0 : spec.act_size;
+}
+
+const char* SnapshotRefusal(const PolicySnapshot& s, int64_t num_weights, int obs_size,
+                            int log_stds) {
   if (static_cast<int64_t>(s.weights.size()) != num_weights) return "weights-size";
   if (!s.obs_mean.empty() && (static_cast<int>(s.obs_mean.size()) != obs_size ||
                               s.obs_inv_std.size() != s.obs_mean.size()))
@@ -79,6 +84,9 @@ const char* SnapshotRefusal(const PolicySnapshot& s, int64_t num_weights, int ob
     sane &= v > 0 && v <= kMaxObsInvStd;
   }
   if (!finite) return "non-finite";
+  for (size_t i = s.weights.size() - std::min<size_t>(s.weights.size(), log_stds);
+       i < s.weights.size(); ++i)
+    sane &= s.weights[i] >= kMinLogStd && s.weights[i] <= kMaxLogStd;
   return sane ? nullptr : "absurd";
 }
 
@@ -199,7 +207,7 @@ void GaussianPolicy::Act(std::span<const float> obs, int rows, Rng* rng, bool de
     for (int k = 0; k < act_size_; ++k) {
       const float n = deterministic ? 0.0f : static_cast<float>(rng->Normal());
       noise_(k, r) = n;
-      a_(k, r) = mu_(k, r) + std::exp(log_std_.value(k, 0)) * n;
+      a_(k, r) = deterministic ? mu_(k, r) : mu_(k, r) + std::exp(log_std_.value(k, 0)) * n;
       actions[static_cast<size_t>(r) * act_size_ + k] = a_(k, r);
     }
   ls_ = log_std_.value.col(0);

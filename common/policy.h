@@ -32,12 +32,20 @@ std::vector<int> HiddenSizes(const Network& network);
 // What an actor refuses to act on (DdsActorChannel): a weight beyond +-kMaxAbsWeight, an
 // observation mean beyond +-kMaxAbsObsMean, or an inverse standard deviation outside
 // (0, kMaxObsInvStd]. The learner's normaliser gives at most 1e4 (variance + 1e-8).
-inline constexpr float kMaxAbsWeight = 1e4f, kMaxAbsObsMean = 1e6f, kMaxObsInvStd = 1e5f;
+// A PPO policy's log standard deviations (its last weights) outside [kMinLogStd, kMaxLogStd]
+// are absurd too: e^128 made every action NaN, and the learner's intake drops actions beyond
+// 100 and log-probabilities beyond 1e4 anyway.
+inline constexpr float kMaxAbsWeight = 1e4f, kMaxAbsObsMean = 1e6f, kMaxObsInvStd = 1e5f,
+                       kMinLogStd = -20, kMaxLogStd = 4;
 
 // Why `s` is not a policy of `num_weights` weights over `obs_size` observations that an
 // actor may act on: "weights-size", "normaliser-size", "non-finite" or "absurd"; null when
-// it is one.
-const char* SnapshotRefusal(const PolicySnapshot& s, int64_t num_weights, int obs_size);
+// it is one. `log_stds`: how many of the last weights are log standard deviations (PPO and
+// TPPO: the action size; SAC: 0).
+const char* SnapshotRefusal(const PolicySnapshot& s, int64_t num_weights, int obs_size,
+                            int log_stds = 0);
+// The log_stds of SnapshotRefusal for `spec`'s policy.
+int LogStdWeights(const RunSpec& spec);
 
 // Normalised observations are clipped to [-kObsClip, kObsClip].
 inline constexpr float kObsClip = 10.0f;

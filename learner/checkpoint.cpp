@@ -1,13 +1,15 @@
 #include "learner/checkpoint.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <vector>
 
 #include "common/atomic_file.h"
+#include "common/checksum.h"
+#include "common/policy.h"
 #include "common/text_proto.h"
 #include "learner/config.h"
 #include "world/scenario.h"
@@ -17,12 +19,6 @@ namespace {
 
 constexpr const char* kFormat = "swarm-checkpoint";
 constexpr int kVersion = 1;
-
-uint64_t Fnv1a64(const std::string& bytes) {
-  uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : bytes) h = (h ^ c) * 0x100000001b3ULL;
-  return h;
-}
 
 std::vector<std::filesystem::path> Checkpoints(const std::string& dir) {
   std::vector<std::filesystem::path> out;
@@ -55,24 +51,15 @@ std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state
 }
 
 CheckpointState ReadCheckpoint(const std::string& path) {
-  // A regular file of bounded size: /dev/zero or a FIFO would be read for ever.
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    if (!std::filesystem::exists(path, ec))
-      throw CheckpointError(path + ": cannot open the checkpoint (no such file)");
-    throw CheckpointError(path + ": not a regular file");
-  }
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec || size > kMaxCheckpointBytes)
-    throw CheckpointError(path + ": " + (ec ? ec.message() : std::to_string(size) + " bytes") +
-                          ": checkpoints are at most " + std::to_string(kMaxCheckpointBytes >> 20) +
-                          " MiB");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CheckpointError(path + ": cannot open the checkpoint");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  std::string bytes;
+  if (const std::string error = ReadRegularFile(path, kMaxCheckpointBytes, &bytes); !error.empty())
+    throw CheckpointError(error + " (a checkpoint)");
+  return ParseCheckpoint(path, bytes);
+}
+
+CheckpointState ParseCheckpoint(const std::string& path, const std::string& bytes) {
   CheckpointFile file;
-  if (!file.ParseFromString(ss.str()) || !file.has_format())
+  if (!file.ParseFromString(bytes) || !file.has_format())
     throw CheckpointError(path + ": not a swarm checkpoint (or truncated)");
   if (file.format() != kFormat)
     throw CheckpointError(path + ": not a swarm checkpoint (format '" + file.format() + "')");
@@ -87,15 +74,22 @@ CheckpointState ReadCheckpoint(const std::string& path) {
   // What is inside is checked as files are: an edited checkpoint with a valid checksum must
   // reach neither the world nor the learner.
   try {
-    FieldChecker(nullptr, "checkpoint").AllFinite(state);  // weights, optimiser, statistics
-    if (state.has_scenario()) {
-      ValidateScenario(state.scenario(), nullptr);
-      if (state.obs_size() != ObservationSize(state.scenario()))
-        throw ConfigError("obs_size " + std::to_string(state.obs_size()) +
-                          " is not its scenario's (" +
-                          std::to_string(ObservationSize(state.scenario())) + ")");
-    }
-    if (state.has_config()) ValidateTrainConfig(state.config(), nullptr);
+    const FieldChecker k(nullptr, "checkpoint");
+    k.AllFinite(state);                             // weights, optimiser, statistics
+    for (int i = 0; i < state.weights_size(); ++i)  // 1e30 livelocked a resumed learner
+      if (std::abs(state.weights(i)) > kMaxAbsWeight)
+        k.Fail("weights[" + std::to_string(i) + "]",
+               "beyond +-" + FieldChecker::Str(kMaxAbsWeight) + " (got " +
+                   FieldChecker::Str(state.weights(i)) + ")");
+    if (!state.has_scenario() || !state.has_config())
+      throw ConfigError("no scenario or no config: not a learner's checkpoint");
+    ValidateScenario(state.scenario(), nullptr);
+    if (state.obs_size() != ObservationSize(state.scenario()))
+      throw ConfigError("obs_size " + std::to_string(state.obs_size()) +
+                        " is not its scenario's (" +
+                        std::to_string(ObservationSize(state.scenario())) + ")");
+    k.InRange("act_size", state.act_size(), 1, 64);
+    ValidateTrainConfig(state.config(), nullptr);
   } catch (const ConfigError& e) {
     throw CheckpointError(path + ": " + e.what());
   }

@@ -23,9 +23,12 @@ std::string WriteCheckpoint(const std::string& dir, const CheckpointState& state
 inline constexpr uintmax_t kMaxCheckpointBytes = uintmax_t{2000} << 20;
 
 // Reads and verifies a checkpoint: a regular file within kMaxCheckpointBytes, its format,
-// version and checksum, every float finite, and its scenario and config (when present) as
-// their files would be checked. Throws CheckpointError naming the file and the problem.
+// version and checksum, every float finite, its scenario and config there and checked as
+// their files would be, its observation size the scenario's. Throws CheckpointError naming the file
+// and the problem.
 CheckpointState ReadCheckpoint(const std::string& path);
+// The same checks on a checkpoint's bytes; `path` names it in messages.
+CheckpointState ParseCheckpoint(const std::string& path, const std::string& bytes);
 
 // The newest checkpoint in `dir`, or "" when there is none.
 std::string LatestCheckpoint(const std::string& dir);

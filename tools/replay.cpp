@@ -6,10 +6,58 @@
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
+#include <stdexcept>
 
+#include "common/atomic_file.h"
+#include "common/checksum.h"
 #include "common/log.h"
+#include "common/text_proto.h"
 
 namespace swarm {
+namespace {
+
+constexpr const char* kReplayFormat = "swarm-replay";
+constexpr int kReplayVersion = 1;
+constexpr uintmax_t kMaxReplayBytes = uintmax_t{2000} << 20;
+
+}  // namespace
+
+std::string SealReplay(const Replay& replay) {
+  ReplayFile file;
+  file.set_format(kReplayFormat);
+  file.set_version(kReplayVersion);
+  replay.SerializeToString(file.mutable_replay());
+  file.set_fnv1a64(Fnv1a64(file.replay()));
+  return file.SerializeAsString();
+}
+
+Replay ReadReplay(const std::string& path) {
+  std::string bytes;
+  if (const std::string error = ReadRegularFile(path, kMaxReplayBytes, &bytes); !error.empty())
+    throw std::runtime_error(error + " (a replay)");
+  return ParseReplay(path, bytes);
+}
+
+Replay ParseReplay(const std::string& path, const std::string& bytes) {
+  ReplayFile file;
+  if (!file.ParseFromString(bytes) || file.format() != kReplayFormat)
+    throw std::runtime_error(path + ": not a swarm replay (or truncated)");
+  if (file.version() != kReplayVersion)
+    throw std::runtime_error(path + ": replay version " + std::to_string(file.version()) +
+                             " is not supported (this build reads " +
+                             std::to_string(kReplayVersion) + ")");
+  if (!file.has_fnv1a64() || Fnv1a64(file.replay()) != file.fnv1a64())
+    throw std::runtime_error(path + ": replay is truncated or corrupt (checksum mismatch)");
+  Replay replay;
+  if (!replay.ParseFromString(file.replay()))
+    throw std::runtime_error(path + ": the replay does not parse");
+  try {
+    FieldChecker(nullptr, "replay").AllFinite(replay);
+  } catch (const ConfigError& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  return replay;
+}
 
 void RecordGeometry(const World& world, ReplayEpisode* episode) {
   for (const auto& o : world.obstacles()) {

@@ -11,6 +11,14 @@
 
 namespace swarm {
 
+// A replay as its file holds it: a ReplayFile around `replay`, with its checksum.
+std::string SealReplay(const Replay& replay);
+// Reads a replay file: a regular file within 2000 MiB, format, version and checksum, every
+// float finite. Throws std::runtime_error naming the file and the problem.
+Replay ReadReplay(const std::string& path);
+// The same checks on a replay file's bytes; `path` names it in messages.
+Replay ParseReplay(const std::string& path, const std::string& bytes);
+
 // The world's obstacles into `episode`: once, before its first frame.
 void RecordGeometry(const World& world, ReplayEpisode* episode);
 // The world as it is now, as the episode's next frame; the communication graph's edges

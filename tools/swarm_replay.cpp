@@ -93,10 +93,11 @@ int main(int argc, char** argv) {
     }
   }
   if (path.empty()) args.Usage("no replay file given");
-  std::ifstream in(path, std::ios::binary);
   swarm::Replay replay;
-  if (!in || !replay.ParseFromIstream(&in)) {
-    spdlog::error("{}: not a readable replay", path);
+  try {
+    replay = swarm::ReadReplay(path);
+  } catch (const std::runtime_error& e) {
+    spdlog::error("{}", e.what());
     return 1;
   }
   if (!png.empty()) return Draw(replay, episode, png);

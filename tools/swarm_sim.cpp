@@ -171,7 +171,7 @@ int main(int argc, char** argv) {
     if (!swarm::WriteFileAtomicallyOrLog(opt.metrics, out.str())) return 1;
   }
   if (!opt.replay.empty() &&
-      !swarm::WriteFileAtomicallyOrLog(opt.replay, replay.SerializeAsString()))
+      !swarm::WriteFileAtomicallyOrLog(opt.replay, swarm::SealReplay(replay)))
     return 1;
   return 0;
 }

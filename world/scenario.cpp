@@ -102,8 +102,10 @@ void CheckObstacle(const Checker& c, const std::string& path, const Obstacle& o,
 }
 
 void CheckRandomObstacles(const Checker& c, const RandomObstacles& r, float arena) {
-  c.NonNegative("random_obstacles.count", r.count());
+  // Bounded: each is a Bullet body placed by rejection sampling (10 000 took over 30 s).
+  c.InRange("random_obstacles.count", r.count(), 0, 1000);
   c.Positive("random_obstacles.min_size", r.min_size());
+  if (r.count() > 0) c.InRange("random_obstacles.max_size", r.max_size(), 0, arena);
   c.Ordered("random_obstacles.", "size", r.min_size(), r.max_size());
   c.InRange("random_obstacles.moving_fraction", r.moving_fraction(), 0, 1);
   c.CheckMotion("random_obstacles.motion", r.motion(), arena);
@@ -112,7 +114,7 @@ void CheckRandomObstacles(const Checker& c, const RandomObstacles& r, float aren
 void CheckRandomWalls(const Checker& c, const Scenario& s) {
   const RandomWalls& w = s.random_walls();
   const float arena = s.arena_size();
-  c.NonNegative("random_walls.count", w.count());
+  c.InRange("random_walls.count", w.count(), 0, 200);  // 1000 took 3 s a reset
   if (w.count() == 0) return;
   c.InRange("random_walls.thickness", w.thickness(), 0, arena);
   c.Positive("random_walls.thickness", w.thickness());
@@ -225,12 +227,17 @@ void CheckVoxels(const Checker& c, const Scenario& s) {
 void CheckIslands(const Checker& c, const Islands& isl, int agents) {
   // The decentralised protocol keeps an N x N table per agent pair and merges in O(N^3) a
   // step: fine for swarms of tens, not for thousands.
+  // The central min-cost assignment is O(N^3) at each reset: 512 agents take about 17 s.
+  if (isl.assignment() == Islands::CENTRAL && agents > kMaxCentralAgents)
+    c.Fail("agents.count", std::to_string(agents) + " agents: the central assignment " +
+                               "handles at most " + std::to_string(kMaxCentralAgents));
   if (isl.assignment() == Islands::DECENTRALISED && agents > kMaxDecentralisedAgents)
     c.Fail("agents.count", std::to_string(agents) + " agents: the decentralised assignment " +
                                "handles at most " + std::to_string(kMaxDecentralisedAgents) +
                                "; set islands { assignment: CENTRAL }");
   c.Positive("islands.cluster_distance", isl.cluster_distance());
-  c.Positive("islands.reassign_period", isl.reassign_period());
+  // Bounded: a reset settles the assignment over this many steps (2^30 overflowed).
+  c.InRange("islands.reassign_period", isl.reassign_period(), 1, 10000);
   c.InRange("islands.hysteresis", isl.hysteresis(), 0, 1);
   c.NonNegative("islands.cost_staleness", isl.cost_staleness());
   if (isl.cost_horizon() <= isl.cluster_distance())
@@ -349,7 +356,8 @@ void ValidateScenario(const Scenario& s, const TextProtoFile* file) {
   c.AllFinite(s);
   CheckNoStage(c, "", s);
   const float arena = s.arena_size();
-  c.Positive("arena_size", arena);
+  // At most 10 000: beyond 1e20 distances overflowed to inf in the metrics.
+  c.InRange("arena_size", arena, 1e-3, 10000);
   CheckPhysics(c, s.physics());
   CheckAgents(c, s.agents(), arena);
   CheckSensing(c, s.sensing());

@@ -14,6 +14,8 @@ namespace swarm {
 // The largest swarm the decentralised island assignment takes (world/islands.h: its tables
 // are N x N per agent and a step merges them in O(N^3)).
 inline constexpr int kMaxDecentralisedAgents = 256;
+// The central assignment solves an N-agent min-cost problem at every reset.
+inline constexpr int kMaxCentralAgents = 512;
 
 // Reads and validates a scenario; throws ConfigError "FILE:LINE: FIELD: REASON".
 Scenario LoadScenario(const std::string& path);

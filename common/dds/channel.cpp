@@ -409,7 +409,8 @@ void DdsActorChannel::AdoptLocked(PendingSpec p) {
   pending_specs_.clear();
   auto it = pending_weights_.find(p.from);
   if (it != pending_weights_.end() &&
-      SnapshotRefusal(*it->second.policy, num_weights_, spec_.obs_size) == nullptr)
+      SnapshotRefusal(*it->second.policy, num_weights_, spec_.obs_size, LogStdWeights(spec_)) ==
+          nullptr)
     OfferLocked(std::move(it->second.policy));
   pending_weights_.clear();
 }
@@ -532,7 +533,8 @@ bool DdsActorChannel::PollLocked() {
         }
         auto p = FromWire(w);
         const std::string what = fmt::format("weights v{}", p->version);
-        if (const char* why = SnapshotRefusal(*p, num_weights_, spec_.obs_size)) {
+        if (const char* why =
+                SnapshotRefusal(*p, num_weights_, spec_.obs_size, LogStdWeights(spec_))) {
           RefuseLocked(why, what);
           return;
         }

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "world/scenario.h"
+
 namespace swarm {
 namespace {
 
@@ -26,6 +28,10 @@ class CheckpointTest : public ::testing::Test {
     s.set_steps(1000 * updates);
     for (int i = 0; i < 1000; ++i) s.add_weights(0.001f * i - 0.3f);
     s.add_rng_state(42);
+    s.mutable_scenario()->set_name("s");  // a learner's checkpoint has both
+    s.set_obs_size(ObservationSize(s.scenario()));
+    s.set_act_size(3);
+    s.mutable_config()->mutable_network()->add_hidden(64);
     return s;
   }
   std::filesystem::path dir_;
@@ -105,16 +111,22 @@ TEST_F(CheckpointTest, ContentIsCheckedAsFilesAre) {
   CheckpointState arena = State(2);
   arena.mutable_scenario()->set_arena_size(-5);
   const std::string e = RefusalOf(WriteCheckpoint(dir_.string(), arena, 9));
-  EXPECT_NE(e.find("arena_size: must be > 0"), std::string::npos) << e;
+  EXPECT_NE(e.find("arena_size: must be in [0.001, 10000]"), std::string::npos) << e;
   CheckpointState obs = State(3);
-  obs.mutable_scenario()->set_name("s");
   obs.set_obs_size(5);  // not the scenario's
   EXPECT_NE(RefusalOf(WriteCheckpoint(dir_.string(), obs, 9)).find("is not its scenario's"),
             std::string::npos);
   CheckpointState config = State(4);
-  config.mutable_config()->mutable_network()->add_hidden(64);
   config.mutable_config()->set_learning_rate(-1);
   EXPECT_NE(RefusalOf(WriteCheckpoint(dir_.string(), config, 9)).find("learning_rate"),
+            std::string::npos);
+  CheckpointState act = State(5);
+  act.set_act_size(-3);
+  EXPECT_NE(RefusalOf(WriteCheckpoint(dir_.string(), act, 9)).find("act_size: must be in [1, 64]"),
+            std::string::npos);
+  CheckpointState bare = State(6);
+  bare.clear_config();
+  EXPECT_NE(RefusalOf(WriteCheckpoint(dir_.string(), bare, 9)).find("not a learner's checkpoint"),
             std::string::npos);
 }
 
@@ -124,7 +136,7 @@ TEST_F(CheckpointTest, DevicesAndHugeFilesAreRefused) {
   const std::string big = (dir_ / "ckpt-000000009.pb").string();
   std::ofstream(big).close();
   std::filesystem::resize_file(big, kMaxCheckpointBytes + 1);  // sparse
-  EXPECT_NE(RefusalOf(big).find("checkpoints are at most"), std::string::npos);
+  EXPECT_NE(RefusalOf(big).find("more than the 2000 MiB"), std::string::npos);
 }
 
 }  // namespace

@@ -99,6 +99,8 @@ TEST(Trainer, ResumeFromCheckpointIsBitIdentical) {
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     CheckpointState st;
+    *st.mutable_config() = config;  // as the learner's loop writes it
+    *st.mutable_scenario() = Small();
     first->SaveState(&st);
     st.set_updates(first->updates());
     const CheckpointState back = ReadCheckpoint(WriteCheckpoint(dir.string(), st, 2));

@@ -105,6 +105,29 @@ const BadFile kBadFiles[] = {
      "arena_size: 10\n"
      "episode_steps: 2000000000\n",
      2, "episode_steps", "must be in [1, 1e+06]"},
+    // Counts and periods have upper bounds: each of these hung swarm_sim (or crashed it, the
+    // period at 2^30).
+    {"many_random_obstacles.pbtxt",
+     "arena_size: 50\n"
+     "random_obstacles { count: 100000 }\n",
+     2, "random_obstacles.count", "must be in [0, 1000]"},
+    {"many_random_walls.pbtxt",
+     "arena_size: 50\n"
+     "random_walls {\n"
+     "  count: 5000\n"  // line 3
+     "  min_position: 10 max_position: 20\n"
+     "}\n",
+     3, "random_walls.count", "must be in [0, 200]"},
+    {"long_reassign_period.pbtxt",
+     "arena_size: 50\n"
+     "islands { reassign_period: 1073741824 }\n",
+     2, "islands.reassign_period", "must be in [1, 10000]"},
+    {"huge_arena.pbtxt", "arena_size: 1e20\n", 1, "arena_size", "must be in [0.001, 10000]"},
+    {"central_crowd.pbtxt",
+     "arena_size: 1000\n"
+     "agents { count: 1024 }\n"
+     "islands { assignment: CENTRAL }\n",
+     2, "agents.count", "the central assignment handles at most 512"},
     {"nan_reward_weight.pbtxt",
      "arena_size: 10\n"
      "rewards { navigation_weight: nan }\n",
@@ -124,13 +147,13 @@ const BadFile kBadFiles[] = {
      "  size { x: 0 y: 1 z: 1 }\n"  // line 4
      "}\n",
      4, "obstacles[0].size.x", "must be > 0"},
-    // 2000 drones of radius 0.5 need 2000 * 1^3 units^3; the 10-unit arena has 1000.
+    // 500 drones of radius 0.5 need 500 * 1^3 units^3; the 7-unit arena has 343.
     {"too_many_agents.pbtxt",
      "name: \"crowded\"\n"
-     "arena_size: 10\n"
+     "arena_size: 7\n"
      "agents {\n"
      "  radius: 0.5\n"
-     "  count: 2000\n"  // line 5
+     "  count: 500\n"  // line 5
      "}\n"
      "islands { assignment: CENTRAL }\n",
      5, "agents.count", "free space"},
