@@ -22,10 +22,10 @@ COPY world world
 COPY actor actor
 COPY learner learner
 COPY tools tools
-# Only the two programs are built: empty tests/ and bench/ instead of the real ones, so that
+# Only the two programs are built: empty tests/, bench/ and fuzz/ instead of the real ones, so that
 # editing a test or a benchmark (tests/deploy/compose.sh among them) does not invalidate the
 # compile's layer cache.
-RUN mkdir tests bench && touch tests/CMakeLists.txt bench/CMakeLists.txt
+RUN mkdir tests bench fuzz && touch tests/CMakeLists.txt bench/CMakeLists.txt fuzz/CMakeLists.txt
 # OFF: runs on any x86-64. deploy/build-images.sh sets ON for images that stay on the CPU
 # they were built on (the learner's GEMMs are 3-4x faster with -march=native, FACTS.md).
 ARG SWARM_NATIVE=OFF

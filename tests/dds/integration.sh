@@ -38,6 +38,7 @@ wait_for() {
   done
 }
 at_least() { [ "$(num "$1" "$2")" -ge "$3" ] 2>/dev/null; }
+equals() { [ "$(num "$1" "$2")" -eq "$3" ] 2>/dev/null; }
 
 # The Table 5 PPO config, one world per actor, a checkpoint every 5 updates.
 { cat "$src/configs/ppo.pbtxt"; echo "envs_per_actor: 1"; echo "checkpoint_every: 5"; } \
@@ -128,7 +129,8 @@ kill_learner)
   grep -q "update $n\$" <<< "$line" || fail "resumed elsewhere than checkpoint $n"
   wait_for 60 at_least "$work/run" updates $((n + 5)) || fail "no updates after the resume"
   kill -0 "$a1" && kill -0 "$a2" || fail "an actor died"
-  [ "$(num "$work/run" incarnations)" -eq 2 ] || fail "the running actors did not come back"
+  # Each actor follows the new learner when it sees the old one gone, not at the same instant.
+  wait_for 20 equals "$work/run" incarnations 2 || fail "the running actors did not come back"
   echo "resumed at update $n; now $(num "$work/run" updates) updates from the same 2 actors"
   # Ctrl-C: the learner writes a checkpoint of its current version, and the resumed one
   # publishes that same version again; the actors, which by then wait for the next version,
@@ -142,7 +144,8 @@ kill_learner)
   wait_for 30 grep -q "resumed from" "$work/run.log" || fail "no resume after SIGINT"
   wait_for 60 at_least "$work/run" updates $((n + 5)) || fail "no updates after SIGINT and resume"
   kill -0 "$a1" && kill -0 "$a2" || fail "an actor died"
-  [ "$(num "$work/run" incarnations)" -eq 2 ] || fail "the running actors did not come back"
+  # Each actor follows the new learner when it sees the old one gone, not at the same instant.
+  wait_for 20 equals "$work/run" incarnations 2 || fail "the running actors did not come back"
   echo "stopped with SIGINT at update $n, resumed: now $(num "$work/run" updates) updates"
   ;;
 bad_input)
