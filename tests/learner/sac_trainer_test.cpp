@@ -179,7 +179,7 @@ Fragment RecurrentFragment(uint64_t seed, int obs, int act, int agents, int step
 // The state serialised as a checkpoint file holds it, and parsed back. (Not through
 // ReadCheckpoint: these trainers have synthetic sizes, no scenario's, which a checkpoint file
 // must have; checkpoint_test covers the file.)
-CheckpointState Reserialised(const CheckpointState& st, const char*) {
+CheckpointState Reserialised(const CheckpointState& st) {
   CheckpointState back;
   EXPECT_TRUE(back.ParseFromString(st.SerializeAsString()));
   return back;
@@ -299,7 +299,7 @@ TEST(SacTrainer, RecurrentReplayRoundTripsThroughACheckpoint) {
     ASSERT_EQ(pa.replay_state()[unit * 2 * kLstm + k], f.initial_state[unit * 2 * kLstm + k]);
   CheckpointState st;
   a.SaveState(&st);
-  const CheckpointState back = Reserialised(st, "swarm_sac_replay_test");
+  const CheckpointState back = Reserialised(st);
   SacTrainer b(c, kO, kA, 99);
   ASSERT_TRUE(b.LoadState(back));
   SacTrainerPeer pb(&b);
@@ -337,7 +337,7 @@ TEST(SacTrainer, RecurrentResumeIsBitIdentical) {
   }
   CheckpointState st;
   first.SaveState(&st);
-  const CheckpointState back = Reserialised(st, "swarm_sac_resume_test");
+  const CheckpointState back = Reserialised(st);
   SacTrainer resumed(c, kO, kA, 12345);  // another seed: everything must come back
   ASSERT_TRUE(resumed.LoadState(back));
   resumed.Add(fragments[n]);
