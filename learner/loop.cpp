@@ -68,7 +68,7 @@ class LearnerLoop {
   void AddToTrainer(const Fragment& f);
   void CountEpisodes(const Fragment& f);
   void Logged(const UpdateStats& u);
-  void Checkpoint();
+  bool Checkpoint();
   RunStatus Status(double elapsed) const;
   std::map<std::string, int64_t> Rejected() const;
   LearnerResult Finish();
@@ -89,6 +89,7 @@ class LearnerLoop {
   int64_t steps_ = 0, episodes_ = 0, steps_at_last_ = 0;
   double wall_before_ = 0, lag_sum_ = 0;
   int lag_count_ = 0;
+  int64_t checkpoint_failures_ = 0;
   std::deque<float> recent_returns_;
   // Synchronous mode: each actor's parts of the current version, until every actor is in.
   std::map<uint64_t, std::vector<Fragment>> sync_pending_;
@@ -113,6 +114,7 @@ bool LearnerLoop::Resume() {
     }
     steps_ = st.steps(), episodes_ = st.episodes(), wall_before_ = st.wall_seconds();
     spdlog::info("resumed from {} at {} steps, update {}", path, steps_, trainer_.updates());
+    result_.checkpoint = path;
   } catch (const CheckpointError& e) {
     result_.error = e.what();
     return false;
@@ -210,7 +212,10 @@ void LearnerLoop::Logged(const UpdateStats& u) {
   log_->Progress(row);
 }
 
-void LearnerLoop::Checkpoint() {
+// A checkpoint that cannot be written (a full disk) leaves the previous one in place, and
+// the run goes on: it says which checkpoint a resume would start from, counts the failure
+// in status.json and tries again at the next one. Whether this one was written.
+bool LearnerLoop::Checkpoint() {
   CheckpointState st;
   st.set_run_id(opt_.run_dir);
   *st.mutable_config() = config_;
@@ -219,15 +224,18 @@ void LearnerLoop::Checkpoint() {
   st.set_steps(steps_);
   st.set_episodes(episodes_);
   st.set_wall_seconds(wall_before_ + Elapsed());
+  bool written = true;
   try {
     result_.checkpoint = WriteCheckpoint(opt_.run_dir, st, config_.keep_checkpoints());
   } catch (const CheckpointError& e) {
-    spdlog::error("{}", e.what());
-    result_.ok = false;
-    result_.error = "checkpoint write failed";
-    result_.checkpoint.clear();
+    written = false;
+    ++checkpoint_failures_;
+    spdlog::error("checkpoint of update {} not written: {}; {}", trainer_.updates(), e.what(),
+                  result_.checkpoint.empty() ? std::string("there is no earlier checkpoint")
+                                             : "the previous one is kept: " + result_.checkpoint);
   }
   log_->Write(Status(Elapsed()), true);
+  return written;
 }
 
 // Rejections by reason: the intake's and the channel's.
@@ -243,6 +251,7 @@ RunStatus LearnerLoop::Status(double elapsed) const {
   s.elapsed_s = elapsed;
   s.live_actors = live_.size(), s.incarnations = incarnations_.size();
   s.sequence_gaps = intake_.sequence_gaps();
+  s.checkpoint = result_.checkpoint, s.checkpoint_failures = checkpoint_failures_;
   s.weights_finite =
       std::ranges::all_of(trainer_.Weights(), [](float w) { return std::isfinite(w); });
   s.rejected = Rejected();
@@ -251,7 +260,10 @@ RunStatus LearnerLoop::Status(double elapsed) const {
 
 LearnerResult LearnerLoop::Finish() {
   if (log_->files()) {
-    Checkpoint();
+    if (!Checkpoint() && result_.ok) {
+      result_.ok = false;
+      result_.error = "the last checkpoint could not be written";
+    }
     log_->DrawCurves();
   }
   result_.rejected = Rejected();

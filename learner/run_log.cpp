@@ -29,6 +29,8 @@ std::string StatusJson(const RunStatus& s) {
   o << "{\"steps\": " << s.steps << ", \"updates\": " << s.updates << ", \"version\": " << s.version
     << ", \"elapsed_s\": " << s.elapsed_s << ", \"live_actors\": " << s.live_actors
     << ", \"incarnations\": " << s.incarnations << ", \"sequence_gaps\": " << s.sequence_gaps
+    << ", \"checkpoint\": \"" << std::filesystem::path(s.checkpoint).filename().string()
+    << "\", \"checkpoint_failures\": " << s.checkpoint_failures
     << ", \"weights_finite\": " << (s.weights_finite ? "true" : "false") << ", \"rejected\": {";
   const char* sep = "";
   for (const auto& [why, n] : s.rejected) {
@@ -57,9 +59,14 @@ RunLog::RunLog(const std::string& dir, const TrainConfig& config, const Scenario
   if (csv_.empty()) csv_ = kCsvHeader;
 }
 
+// A file that cannot be written (a full disk) is an error once, not at every heartbeat, and
+// news again when it can be.
 void RunLog::Save(const std::string& name, const std::string& bytes) const {
   const std::string error = WriteFileAtomically(dir_ + "/" + name, bytes);
-  if (!error.empty()) spdlog::error("{}", error);
+  std::string& last = failing_[name];
+  if (!error.empty() && error != last) spdlog::error("{}", error);
+  if (error.empty() && !last.empty()) spdlog::info("{}/{} is written again", dir_, name);
+  last = error;
 }
 
 void RunLog::AddRow(const MetricsRow& r) {

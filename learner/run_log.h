@@ -32,6 +32,8 @@ struct RunStatus {
   double elapsed_s = 0;
   size_t live_actors = 0, incarnations = 0;
   int64_t sequence_gaps = 0;
+  std::string checkpoint;  // the newest written (or resumed from); empty: none yet
+  int64_t checkpoint_failures = 0;
   bool weights_finite = true;
   std::map<std::string, int64_t> rejected;  // by reason
 };
@@ -69,6 +71,7 @@ class RunLog {
   std::string dir_;
   std::string csv_;  // metrics.csv, held whole: replaced atomically like every other file
   std::chrono::steady_clock::time_point last_write_{}, last_metrics_{}, last_progress_{};
+  mutable std::map<std::string, std::string> failing_;  // file -> why its last write failed
 };
 
 }  // namespace swarm

@@ -29,14 +29,7 @@ fail() {
 # field DIR NAME: a number from DIR/status.json (rejection reasons included), empty if none.
 field() { sed -n "s/.*\"$2\": \([-0-9.e+]*\).*/\1/p" "$1/status.json" 2>/dev/null | head -n 1; }
 num() { local v; v=$(field "$1" "$2"); echo "${v:-0}"; }
-# wait_for SECONDS COMMAND...: polls until COMMAND succeeds.
-wait_for() {
-  local end=$((SECONDS + $1)); shift
-  until "$@"; do
-    [ "$SECONDS" -lt "$end" ] || return 1
-    sleep 0.2
-  done
-}
+source "$src/tests/wait_for.sh"
 at_least() { [ "$(num "$1" "$2")" -ge "$3" ] 2>/dev/null; }
 equals() { [ "$(num "$1" "$2")" -eq "$3" ] 2>/dev/null; }
 

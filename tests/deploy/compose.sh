@@ -54,14 +54,8 @@ fail() {
   compose logs --tail 15 2>&1 | tail -n 60 || true
   exit 1
 }
-# wait_for SECONDS COMMAND...: polls until COMMAND succeeds.
-wait_for() {
-  local end=$((SECONDS + $1)); shift
-  until "$@"; do
-    [ "$SECONDS" -lt "$end" ] || return 1
-    sleep 0.5
-  done
-}
+WAIT_FOR_POLL=0.5
+source "$src/tests/wait_for.sh"
 learner_id() { compose ps -q learner; }
 status() { docker exec "$(learner_id)" cat "$run_dir/status.json" 2>/dev/null || true; }
 # num NAME [JSON]: a number from the learner's status.json (or from JSON).

@@ -9,3 +9,7 @@ swarm_test(sac_trainer_test sac_trainer_test.cpp swarm_learner_lib)
 swarm_test(intake_test intake_test.cpp swarm_learner_lib)
 swarm_test(loop_test loop_test.cpp swarm_learner_lib)
 swarm_test(trainer_test trainer_test.cpp swarm_learner_lib)
+# A run directory on a full file system (a tmpfs in a mount namespace; needs root).
+add_test(NAME Learner.full_disk
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/full_disk.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(Learner.full_disk PROPERTIES TIMEOUT 240)

@@ -1,0 +1,10 @@
+# Sourced by the shell tests and bench/soak.
+# wait_for SECONDS COMMAND...: polls COMMAND every 0.2 s (WAIT_FOR_POLL) until it succeeds;
+# fails once SECONDS have passed.
+wait_for() {
+  local end=$((SECONDS + $1)); shift
+  until "$@"; do
+    [ "$SECONDS" -lt "$end" ] || return 1
+    sleep "${WAIT_FOR_POLL:-0.2}"
+  done
+}
