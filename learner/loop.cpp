@@ -206,6 +206,8 @@ void LearnerLoop::Logged(const UpdateStats& u) {
   row.actors = opt_.heartbeats ? live_.size() : static_cast<size_t>(opt_.sync_actors);
   row.incarnations = incarnations_.size();
   result_.mcr.push_back(row.mcr);
+  if (result_.mcr.size() >= 2 * kMcrKept)  // a long run's would grow without bound
+    result_.mcr.erase(result_.mcr.begin(), result_.mcr.end() - kMcrKept);
   log_->AddRow(row);
   if (!log_->ProgressDue(row)) return;
   row.rejected_by = Rejected();

@@ -34,11 +34,14 @@ struct LearnerOptions {
   std::function<void()> on_stop;
 };
 
+inline constexpr size_t kMcrKept = 4096;
+
 struct LearnerResult {
   bool ok = true;
   std::string error;  // why the run could not start or finish
   int64_t steps = 0, updates = 0, episodes = 0;
-  std::vector<double> mcr;                  // MCR after each update (NaN before any episode ended)
+  // MCR after each update (NaN before any episode ended): the last kMcrKept to 2 kMcrKept.
+  std::vector<double> mcr;
   std::map<std::string, int64_t> rejected;  // by reason: the intake's and the channel's
   int incarnations = 0;                     // distinct actors whose fragments were used
   std::string checkpoint;                   // the last one written

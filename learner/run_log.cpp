@@ -1,10 +1,14 @@
 #include "learner/run_log.h"
 
+#include <fcntl.h>
 #include <google/protobuf/text_format.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -50,23 +54,66 @@ RunLog::RunLog(const std::string& dir, const TrainConfig& config, const Scenario
   std::filesystem::create_directories(dir_);
   Save("config.pbtxt", Text(config));
   Save("scenario.pbtxt", Text(scenario));
-  if (resume) {
-    std::ifstream old(dir_ + "/metrics.csv");
-    std::ostringstream s;
-    s << old.rdbuf();
-    csv_ = s.str();
+  const std::string csv = dir_ + "/metrics.csv";
+  std::error_code ec;
+  const uintmax_t size = std::filesystem::file_size(csv, ec);
+  if (resume && !ec && size > 0) {
+    // A crash can leave half a row at the end: the resumed run appends after the last whole one.
+    std::string bytes;
+    if (const std::string error = ReadRegularFile(csv, size, &bytes); !error.empty()) {
+      spdlog::error("{}; metrics.csv starts again", error);
+      Save("metrics.csv", kCsvHeader);
+    } else if (const size_t end = bytes.rfind('\n') + 1; end != bytes.size()) {
+      std::filesystem::resize_file(csv, end, ec);
+      if (ec) spdlog::error("{}: cannot drop a partial last row: {}", csv, ec.message());
+    }
+  } else {
+    Save("metrics.csv", kCsvHeader);
   }
-  if (csv_.empty()) csv_ = kCsvHeader;
+}
+
+void RunLog::Save(const std::string& name, const std::string& bytes) const {
+  Report(name, WriteFileAtomically(dir_ + "/" + name, bytes));
 }
 
 // A file that cannot be written (a full disk) is an error once, not at every heartbeat, and
 // news again when it can be.
-void RunLog::Save(const std::string& name, const std::string& bytes) const {
-  const std::string error = WriteFileAtomically(dir_ + "/" + name, bytes);
+void RunLog::Report(const std::string& name, const std::string& error) const {
   std::string& last = failing_[name];
   if (!error.empty() && error != last) spdlog::error("{}", error);
   if (error.empty() && !last.empty()) spdlog::info("{}/{} is written again", dir_, name);
   last = error;
+}
+
+// metrics.csv grows by appending: a long run's is tens of megabytes, neither held in memory
+// nor rewritten. What could not be written yet stays pending (at most kMaxPendingBytes).
+void RunLog::AppendMetrics() {
+  const std::string path = dir_ + "/metrics.csv";
+  size_t written = 0;
+  std::string error;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    error = path + ": cannot open: " + std::strerror(errno);
+  } else {
+    while (written < pending_.size()) {
+      const ssize_t n = ::write(fd, pending_.data() + written, pending_.size() - written);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        error = path + ": write failed: " + std::strerror(errno);
+        break;
+      }
+      written += static_cast<size_t>(n);
+    }
+    if (error.empty() && ::fdatasync(fd) != 0)
+      error = path + ": fdatasync failed: " + std::strerror(errno);
+    ::close(fd);
+  }
+  pending_.erase(0, written);
+  if (pending_.size() > kMaxPendingBytes) {
+    error += fmt::format("; {} bytes of rows dropped", pending_.size());
+    pending_.clear();
+  }
+  Report("metrics.csv", error);
 }
 
 void RunLog::AddRow(const MetricsRow& r) {
@@ -77,7 +124,7 @@ void RunLog::AddRow(const MetricsRow& r) {
     << "," << u.approx_kl << "," << u.clip_fraction << "," << u.explained_variance << ","
     << r.samples_per_s << "," << r.policy_lag << "," << r.rejected << "," << r.updates << ","
     << r.actors << "," << r.incarnations << "," << u.alpha << "," << u.rollback_fraction << "\n";
-  csv_ += o.str();
+  pending_ += o.str();
 }
 
 bool RunLog::ProgressDue(const MetricsRow& r) const {
@@ -106,7 +153,7 @@ void RunLog::Write(const RunStatus& status, bool all) {
   if (!files()) return;
   last_write_ = std::chrono::steady_clock::now();
   if (all || last_write_ - last_metrics_ >= kMetricsEvery) {
-    Save("metrics.csv", csv_);
+    AppendMetrics();
     last_metrics_ = last_write_;
   }
   Save("status.json", StatusJson(status));

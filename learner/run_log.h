@@ -41,7 +41,7 @@ struct RunStatus {
 class RunLog {
  public:
   // `dir` empty: no files, only the console. On resume the existing metrics.csv is kept and
-  // extended.
+  // appended to.
   RunLog(const std::string& dir, const TrainConfig& config, const Scenario& scenario, bool resume);
   bool files() const { return !dir_.empty(); }
   const std::string& dir() const { return dir_; }
@@ -52,8 +52,8 @@ class RunLog {
   bool ProgressDue(const MetricsRow& row) const;
   // Logs the progress line.
   void Progress(const MetricsRow& row);
-  // Replaces status.json, and metrics.csv when `all` or kMetricsEvery has passed since it
-  // was last written (a long run's metrics are a megabyte).
+  // Replaces status.json, and appends the new rows to metrics.csv when `all` or
+  // kMetricsEvery has passed since they were last appended.
   void Write(const RunStatus& status, bool all = false);
   // Whether kWriteEvery has passed since the last Write.
   bool WriteDue() const {
@@ -64,12 +64,15 @@ class RunLog {
 
   static constexpr std::chrono::milliseconds kWriteEvery{500};
   static constexpr std::chrono::seconds kMetricsEvery{5};
+  static constexpr size_t kMaxPendingBytes = 4 << 20;
 
  private:
   void Save(const std::string& name, const std::string& bytes) const;
+  void Report(const std::string& name, const std::string& error) const;
+  void AppendMetrics();
 
   std::string dir_;
-  std::string csv_;  // metrics.csv, held whole: replaced atomically like every other file
+  std::string pending_;  // metrics.csv rows not appended yet
   std::chrono::steady_clock::time_point last_write_{}, last_metrics_{}, last_progress_{};
   mutable std::map<std::string, std::string> failing_;  // file -> why its last write failed
 };

@@ -8,6 +8,7 @@ swarm_test(sac_test sac_test.cpp swarm_learner_lib)
 swarm_test(sac_trainer_test sac_trainer_test.cpp swarm_learner_lib)
 swarm_test(intake_test intake_test.cpp swarm_learner_lib)
 swarm_test(loop_test loop_test.cpp swarm_learner_lib)
+swarm_test(run_log_test run_log_test.cpp swarm_learner_lib)
 swarm_test(trainer_test trainer_test.cpp swarm_learner_lib)
 # A run directory on a full file system (a tmpfs in a mount namespace; needs root).
 add_test(NAME Learner.full_disk
