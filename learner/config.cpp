@@ -50,6 +50,7 @@ void ValidateTrainConfig(const TrainConfig& c, const TextProtoFile* file) {
   k.InRange("ppo.epochs", p.epochs(), 1, 100);
   k.Positive("ppo.kl_threshold", p.kl_threshold());
   k.InRange("ppo.rollback_alpha", p.rollback_alpha(), 0, 1000);
+  k.InRange("ppo.bound_coef", p.bound_coef(), 0, 100);
   const SacParams& s = c.sac();
   k.InRange("sac.tau", s.tau(), 1e-6, 1);
   k.Positive("sac.init_entropy_coef", s.init_entropy_coef());

@@ -59,6 +59,20 @@ PolicyLossTerms TppoPolicyLoss(std::span<const float> logp, std::span<const floa
   return t;
 }
 
+float MeanBoundLoss(std::span<const float> means, int samples, float coef, float bound,
+                    std::span<float> dmeans) {
+  if (coef == 0 || samples == 0) return 0;
+  const float k = coef / static_cast<float>(samples);
+  double loss = 0;
+  for (size_t i = 0; i < means.size(); ++i) {
+    const float over = std::fabs(means[i]) - bound;
+    if (!(over > 0)) continue;
+    loss += static_cast<double>(over) * over;
+    dmeans[i] += 2 * k * std::copysign(over, means[i]);
+  }
+  return static_cast<float>(loss * k);
+}
+
 float ValueLoss(std::span<const float> values, std::span<const float> old_values,
                 std::span<const float> returns, bool clip_value, float clip,
                 std::span<float> dvalues) {

@@ -36,6 +36,15 @@ float ValueLoss(std::span<const float> values, std::span<const float> old_values
                 std::span<const float> returns, bool clip_value, float clip,
                 std::span<float> dvalues);
 
+// The action means' bound penalty: coef * mean over the samples of sum_i max(|mean_i| -
+// bound, 0)^2, over `means` (act values per sample, `samples` of them). The world clamps
+// actions to [-1, 1], so the policy gradient cannot pull a mean back from beyond: it drifts
+// (a soak's 130M-step run took means past +-100, where the learner refuses fragments).
+// ADDS the gradient to dmeans; returns the penalty.
+inline constexpr float kActionMeanBound = 1.1f;
+float MeanBoundLoss(std::span<const float> means, int samples, float coef, float bound,
+                    std::span<float> dmeans);
+
 // Normalises in place to mean 0 and standard deviation 1 (unchanged if the deviation is 0).
 void NormalizeAdvantages(std::span<float> advantages);
 

@@ -275,13 +275,15 @@ PolicyLossTerms PpoTrainer::PolicyBackward(const Coefficients& k, float* entropy
   ls_ = policy_.log_std().value.col(0);
   nn::GaussianLogProb(mean, ls_, a_, &logp_new_);
   const std::span<const float> logp_new(logp_new_.data(), batch);
-  const PolicyLossTerms terms =
-      tppo ? TppoLoss(mean, logp_new)
-           : PpoPolicyLoss(logp_new, mb_logp_old_, mb_adv_, k.clip, dlogp_);
+  PolicyLossTerms terms = tppo ? TppoLoss(mean, logp_new)
+                               : PpoPolicyLoss(logp_new, mb_logp_old_, mb_adv_, k.clip, dlogp_);
   dlogp_vec_ = Eigen::Map<const nn::Vector>(dlogp_.data(), batch);
   dls_ = nn::Vector::Zero(act_size_);
   nn::GaussianLogProbBackward(mean, ls_, a_, dlogp_vec_, &dmean_, &dls_);
   if (tppo) TppoKlBackward(mean);
+  terms.policy_loss += MeanBoundLoss({mean.data(), static_cast<size_t>(mean.size())}, batch,
+                                     config_.ppo().bound_coef(), kActionMeanBound,
+                                     {dmean_.data(), static_cast<size_t>(dmean_.size())});
   *entropy = nn::GaussianEntropy(ls_);
   nn::GaussianEntropyBackward(ls_, -k.beta, &dls_);  // loss term -beta * H
   policy_.BackwardMean(dmean_);

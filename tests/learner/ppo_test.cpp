@@ -83,6 +83,39 @@ TEST(ValueLoss, HandComputedWithAndWithoutClipping) {
   EXPECT_NEAR(d[1], -0.5f, 1e-6);
 }
 
+// Two samples of two action values, coef 0.5, bound 1.1: only 3.1 and -2.1 are beyond it,
+// by 2 and 1: L = 0.5 / 2 * (4 + 1) = 1.25; dL/dm = 0.5 / 2 * 2 * (+2, -1); the gradient is
+// ADDED to what is there.
+TEST(MeanBoundLoss, HandComputedAndAdded) {
+  const std::vector<float> means = {0.5f, 3.1f, -1.1f, -2.1f};
+  std::vector<float> d = {1, 1, 1, 1};
+  EXPECT_NEAR(MeanBoundLoss(means, 2, 0.5f, kActionMeanBound, d), 1.25f, 1e-5);
+  EXPECT_FLOAT_EQ(d[0], 1);
+  EXPECT_NEAR(d[1], 1 + 1.0f, 1e-5);
+  EXPECT_FLOAT_EQ(d[2], 1);
+  EXPECT_NEAR(d[3], 1 - 0.5f, 1e-5);
+  // Off, or every mean inside: nothing.
+  std::vector<float> zero(4, 0.0f);
+  EXPECT_EQ(MeanBoundLoss(means, 2, 0, kActionMeanBound, zero), 0);
+  EXPECT_EQ(zero, std::vector<float>(4, 0.0f));
+  EXPECT_EQ(MeanBoundLoss(std::vector<float>{0.3f, -1.0f}, 1, 1, kActionMeanBound, zero), 0);
+}
+
+TEST(MeanBoundLoss, GradientMatchesFiniteDifferences) {
+  std::vector<float> means = {2.0f, -0.4f, -3.5f, 1.6f, 0.9f, -1.3f};
+  std::vector<float> d(means.size(), 0.0f), scratch(means.size());
+  MeanBoundLoss(means, 3, 0.7f, kActionMeanBound, d);
+  for (size_t i = 0; i < means.size(); ++i) {
+    const float h = 1e-3f, m = means[i];
+    means[i] = m + h;
+    const float up = MeanBoundLoss(means, 3, 0.7f, kActionMeanBound, scratch);
+    means[i] = m - h;
+    const float down = MeanBoundLoss(means, 3, 0.7f, kActionMeanBound, scratch);
+    means[i] = m;
+    EXPECT_NEAR(d[i], (up - down) / (2 * h), 2e-3) << "mean " << i;
+  }
+}
+
 TEST(NormalizeAdvantages, ZeroMeanUnitDeviation) {
   std::vector<float> a = {1, 2, 3, 4};
   NormalizeAdvantages(a);
