@@ -6,6 +6,8 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "tests/sanitizers.h"
+
 namespace swarm {
 namespace {
 
@@ -20,6 +22,7 @@ size_t MappedWhileHolding(size_t bytes) {
 }
 
 TEST(Allocator, LargeBlocksComeFromTheHeapAfterKeepLargeBlocks) {
+  if (SWARM_SANITIZER_MALLOC) GTEST_SKIP() << "glibc's statistics: malloc is the sanitizer's";
   const size_t before = mallinfo2().hblkhd, bytes = 1 << 20;
   // glibc's default: a 1 MiB block is mmap'd (and its pages fault in afresh every time).
   ASSERT_GE(MappedWhileHolding(bytes), before + bytes);

@@ -7,5 +7,6 @@ foreach(case train kill_actor late_actor kill_learner bad_input hostile_weights 
   add_test(NAME Dds.${case}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration.sh ${case} ${PROJECT_BINARY_DIR}
                    ${PROJECT_SOURCE_DIR})
-  set_tests_properties(Dds.${case} PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)
+  set_tests_properties(Dds.${case} PROPERTIES RUN_SERIAL TRUE)
+  swarm_time_limit(Dds.${case} 240)
 endforeach()

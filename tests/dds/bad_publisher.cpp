@@ -12,6 +12,7 @@
 //                               the same without reading the run's RunSpec and weights
 //                               first (a participant that cannot read them)
 // It logs what it sent.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -26,6 +27,26 @@
 #include "idl/swarm.h"
 
 namespace {
+
+// SWARM_TIME_SCALE (set by the tests of a sanitizer build, whose processes run several times
+// slower): how much longer to give the others to take what was sent.
+std::chrono::milliseconds Scaled(int ms) {
+  const char* s = std::getenv("SWARM_TIME_SCALE");
+  const int scale = s != nullptr ? std::max(1, std::atoi(s)) : 1;
+  return std::chrono::milliseconds(ms * scale);
+}
+
+// A learner that drains its queue slowly makes a reliable write time out: backpressure, as
+// the actors meet it; try again for up to a minute.
+void Write(dds_entity_t writer, const void* sample, const char* what) {
+  for (int i = 0;; ++i) {
+    const dds_return_t rc = dds_write(writer, sample);
+    if (rc != DDS_RETCODE_TIMEOUT || i == 120) {
+      swarm::dds::Check(rc, what);
+      return;
+    }
+  }
+}
 
 template <typename Seq, typename T>
 void Alias(Seq* s, std::vector<T>* v) {
@@ -64,7 +85,7 @@ int Weights(const std::string& run, const swarm::RunSpec& spec,
     Alias(&m.weights, &weights);
     Alias(&m.obs_mean, &mean);
     Alias(&m.obs_inv_std, &inv_std);
-    swarm::dds::Check(dds_write(w.entity.get(), &m), "dds_write PolicyWeights");
+    Write(w.entity.get(), &m, "dds_write PolicyWeights");
     spdlog::info("sent {} weights v{}", what, version);
   };
   const size_t n = latest.weights.size();
@@ -93,7 +114,7 @@ int Weights(const std::string& run, const swarm::RunSpec& spec,
                   reinterpret_cast<uint8_t*>(scenario.data()), false};
     r.config = {static_cast<uint32_t>(config.size()), static_cast<uint32_t>(config.size()),
                 reinterpret_cast<uint8_t*>(config.data()), false};
-    swarm::dds::Check(dds_write(sw.entity.get(), &r), "dds_write RunSpec");
+    Write(sw.entity.get(), &r, "dds_write RunSpec");
     spdlog::info("sent {} RunSpec of learner {:016x}", what, learner);
   };
   send_spec(spec.scenario, spec.learner ^ 0xbad, "a");
@@ -101,7 +122,7 @@ int Weights(const std::string& run, const swarm::RunSpec& spec,
   swarm::Scenario invalid = spec.scenario;
   invalid.set_arena_size(-1);
   send_spec(invalid, spec.learner ^ 0xbad2, "an invalid");
-  std::this_thread::sleep_for(std::chrono::seconds(1));
+  std::this_thread::sleep_for(Scaled(1000));
   return 0;
 }
 
@@ -189,10 +210,10 @@ int main(int argc, char** argv) {
     Alias(&t.final_obs, &none);
     Alias(&t.episode_returns, &none);
     Alias(&t.initial_state, &none);
-    swarm::dds::Check(dds_write(w.entity.get(), &t), "dds_write");
+    Write(w.entity.get(), &t, "dds_write Trajectory");
     spdlog::info("sent {}", c.name);
   }
   // Let the reliable protocol deliver before the participant goes.
-  std::this_thread::sleep_for(std::chrono::seconds(1));
+  std::this_thread::sleep_for(Scaled(1000));
   return 0;
 }

@@ -102,7 +102,7 @@ late_actor)
   ms=$(sed -n 's/.*after \([0-9]*\) ms.*/\1/p' <<< "$line")
   echo "late actor: weights v$got (learner was at v$before) after $ms ms from its start"
   [ "$got" -ge "$before" ] || fail "stale weights v$got, learner at v$before"
-  [ "$ms" -le 1000 ] || fail "weights after $ms ms"
+  [ "$ms" -le $((1000 * ${SWARM_TIME_SCALE:-1})) ] || fail "weights after $ms ms"
   ;;
 kill_learner)
   # kill -9 of the learner, then --resume: it goes on from the last checkpoint, and the
@@ -181,7 +181,7 @@ hostile_weights)
   "$build/tests/dds/bad_publisher" "$run" weights > "$work/bad.log" 2>&1 || fail "bad_publisher failed"
   u=$(num "$work/run" updates)
   wait_for 30 at_least "$work/run" updates $((u + 5)) || fail "training stopped"
-  sleep 1.5  # a heartbeat's status file after the last refusal
+  sleep $((2 * ${SWARM_TIME_SCALE:-1}))  # a heartbeat's status file after the last refusal
   [ "$(num "$work/run" non-finite)" -eq "$nonfinite" ] || fail "the learner rejected $(( $(num "$work/run" non-finite) - nonfinite )) fragments as non-finite"
   # The hostile's lowest version: the learner's latest when it started, + 1000.
   hostile=$(sed -n 's/.*sent NaN weights v\([0-9]*\).*/\1/p' "$work/bad.log" | head -n 1)
@@ -230,7 +230,7 @@ secure)
   done
   u=$(num "$work/run" updates)
   wait_for 30 at_least "$work/run" updates $((u + 5)) || fail "training stopped"
-  sleep 1.5
+  sleep $((2 * ${SWARM_TIME_SCALE:-1}))
   [ "$(rejected)" = "$before" ] || fail "the learner counted rejections: $before -> $(rejected)"
   [ "$(num "$work/run" incarnations)" -eq 2 ] || fail "fragments from $(num "$work/run" incarnations) incarnations, want 2"
   for a in a1 a2; do

@@ -13,4 +13,4 @@ swarm_test(trainer_test trainer_test.cpp swarm_learner_lib)
 # A run directory on a full file system (a tmpfs in a mount namespace; needs root).
 add_test(NAME Learner.full_disk
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/full_disk.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(Learner.full_disk PROPERTIES TIMEOUT 240)
+swarm_time_limit(Learner.full_disk 240)

@@ -12,17 +12,21 @@
 #include "common/rng.h"
 #include "learner/checkpoint.h"
 #include "tests/common/nn/gradcheck.h"
+#include "tests/sanitizers.h"
 
 // Every malloc of this test binary, counted: operator new and Eigen both end here. glibc's
-// own allocator stays underneath as __libc_malloc, so free() needs no counterpart.
-extern "C" void* __libc_malloc(size_t size);
+// own allocator stays underneath as __libc_malloc, so free() needs no counterpart. (Not
+// under a sanitizer, whose runtime owns malloc: the counting tests skip there.)
 namespace {
 std::atomic<long> mallocs{0};
 }  // namespace
+#if !SWARM_SANITIZER_MALLOC
+extern "C" void* __libc_malloc(size_t size);
 extern "C" void* malloc(size_t size) {
   mallocs.fetch_add(1, std::memory_order_relaxed);
   return __libc_malloc(size);
 }
+#endif
 
 namespace swarm {
 
@@ -86,6 +90,7 @@ long MallocsOfUpdate(SacTrainer* t, int fragments, int64_t* steps) {
 }
 
 TEST(SacTrainer, GradientStepsDoNotAllocate) {
+  if (SWARM_SANITIZER_MALLOC) GTEST_SKIP() << "malloc is the sanitizer's";
   TrainConfig c;
   c.set_algorithm(SAC);
   c.mutable_network()->add_hidden(32);
@@ -357,6 +362,7 @@ namespace swarm {
 namespace {
 
 TEST(SacTrainer, RecurrentGradientStepsDoNotAllocate) {
+  if (SWARM_SANITIZER_MALLOC) GTEST_SKIP() << "malloc is the sanitizer's";
   TrainConfig c = RecurrentConfig(32, 16, 64, 1000);
   SacTrainer t(c, kObs, kAct, 1);
   auto update = [&](int fragments, int64_t* steps) {

@@ -6,4 +6,5 @@ add_dependencies(swarm_eval_test swarm_eval)  # runs the binary on suites of its
 add_test(NAME Train.restarts
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_restarts.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR})
-set_tests_properties(Train.restarts PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)
+set_tests_properties(Train.restarts PROPERTIES RUN_SERIAL TRUE)
+swarm_time_limit(Train.restarts 240)

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "common/rng.h"
+#include "tests/sanitizers.h"
 #include "world/geometry.h"
 #include "world/scenario.h"
 #include "world/sensing.h"
@@ -27,9 +28,9 @@ std::atomic<bool> counting{false};
 std::atomic<long> allocations{0};
 }  // namespace
 
-#if !defined(__SANITIZE_ADDRESS__)
+#if !SWARM_SANITIZER_MALLOC
 // Counts every allocation: libstdc++'s operator new and Bullet's btAlignedAlloc both call
-// malloc. (AddressSanitizer's runtime owns malloc: nothing is counted there.)
+// malloc. (A sanitizer's runtime owns malloc: nothing is counted there.)
 extern "C" void* __libc_malloc(std::size_t size);
 extern "C" void* malloc(std::size_t size) {
   if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1);
@@ -377,8 +378,8 @@ TEST(TofSensorsTest, BroadphaseReadingsMatchRayMarching) {
 }
 
 TEST(TofSensorsTest, ReadDoesNotAllocate) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "malloc is AddressSanitizer's";
+#if SWARM_SANITIZER_MALLOC
+  GTEST_SKIP() << "malloc is the sanitizer's";
 #endif
   Rng rng(3);
   const std::vector<ShapeGeom> shapes = RandomShapes(rng, 100);

@@ -1,8 +1,8 @@
 // After warm-up with a batch size, inference (Mlp::Infer, Lstm::Step) and the training step
 // (Forward, Backward, clipping, Adam, the Gaussian heads) never touch the heap. Counted twice:
 // global operator new (as tests/world/batch_test.cpp does) and malloc itself, which is what
-// Eigen's aligned allocator calls. (Under AddressSanitizer only operator new is counted:
-// its runtime owns malloc.)
+// Eigen's aligned allocator calls. (Under AddressSanitizer or ThreadSanitizer only operator new is
+// counted: their runtime owns malloc.)
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -14,6 +14,7 @@
 #include "common/nn/lstm.h"
 #include "common/nn/mlp.h"
 #include "tests/common/nn/gradcheck.h"
+#include "tests/sanitizers.h"
 
 namespace {
 std::atomic<bool> counting{false};
@@ -29,7 +30,7 @@ void* operator new(std::size_t size) {
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
-#if !defined(__SANITIZE_ADDRESS__)
+#if !SWARM_SANITIZER_MALLOC
 extern "C" void* __libc_malloc(std::size_t size);
 extern "C" void* malloc(std::size_t size) {
   if (counting.load(std::memory_order_relaxed)) mallocs.fetch_add(1);
@@ -68,7 +69,7 @@ TEST(NoAllocation, TheCounterSeesEigenAllocations) {
     m.setZero();
     EXPECT_EQ(m.sum(), 0.0f);
   });
-#if !defined(__SANITIZE_ADDRESS__)
+#if !SWARM_SANITIZER_MALLOC
   EXPECT_GE(c.mallocs, 1);
 #else
   (void)c;
