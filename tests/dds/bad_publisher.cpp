@@ -37,7 +37,7 @@ std::chrono::milliseconds Scaled(int ms) {
 }
 
 // A learner that drains its queue slowly makes a reliable write time out: backpressure, as
-// the actors meet it; try again for up to a minute.
+// the actors meet it; try again, 120 times (each waits the topic's blocking time).
 void Write(dds_entity_t writer, const void* sample, const char* what) {
   for (int i = 0;; ++i) {
     const dds_return_t rc = dds_write(writer, sample);
