@@ -18,22 +18,28 @@ std::string Failed(const std::string& path, const char* what) {
   return path + ": " + what + ": " + std::strerror(errno);
 }
 
+// Writes all of `bytes` to `fd`, counting into *written; whether it did (errno says why not).
+bool WriteAll(int fd, std::string_view bytes, size_t* written) {
+  while (*written < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + *written, bytes.size() - *written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    *written += static_cast<size_t>(n);
+  }
+  return true;
+}
+
 }  // namespace
 
 std::string WriteFileAtomically(const std::string& path, std::string_view bytes) {
   const std::string tmp = path + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) return Failed(tmp, "cannot create");
-  for (size_t written = 0; written < bytes.size();) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const std::string why = Failed(tmp, "write failed");
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      return why;
-    }
-    written += static_cast<size_t>(n);
+  if (size_t written = 0; !WriteAll(fd, bytes, &written)) {
+    const std::string why = Failed(tmp, "write failed");
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    return why;
   }
   if (::fsync(fd) != 0) {
     const std::string why = Failed(tmp, "fsync failed");
@@ -56,6 +62,19 @@ std::string WriteFileAtomically(const std::string& path, std::string_view bytes)
   const bool synced = ::fsync(dfd) == 0 || errno == EINVAL || errno == ENOTSUP;
   const std::string why = synced ? "" : Failed(dir, "fsync of the folder failed");
   ::close(dfd);
+  return why;
+}
+
+std::string AppendToFile(const std::string& path, std::string_view bytes, size_t* written) {
+  *written = 0;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) return Failed(path, "cannot open");
+  std::string why;
+  if (!WriteAll(fd, bytes, written))
+    why = Failed(path, "write failed");
+  else if (::fdatasync(fd) != 0)
+    why = Failed(path, "fdatasync failed");
+  ::close(fd);
   return why;
 }
 

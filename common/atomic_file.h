@@ -11,6 +11,10 @@ namespace swarm {
 
 // Replaces `path` with `bytes`. Returns "" on success, else what failed ("PATH: reason").
 std::string WriteFileAtomically(const std::string& path, std::string_view bytes);
+// Appends `bytes` to `path` (created if missing) and fdatasyncs it: for files that only grow,
+// such as metrics.csv. Returns "" on success, else what failed ("PATH: reason"); *written
+// counts the bytes that went in either way (a full disk may take part of them).
+std::string AppendToFile(const std::string& path, std::string_view bytes, size_t* written);
 // The same for the tools' outputs: logs what failed as an error; whether it succeeded.
 bool WriteFileAtomicallyOrLog(const std::string& path, std::string_view bytes);
 

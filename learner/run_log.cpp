@@ -1,14 +1,10 @@
 #include "learner/run_log.h"
 
-#include <fcntl.h>
 #include <google/protobuf/text_format.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -88,26 +84,8 @@ void RunLog::Report(const std::string& name, const std::string& error) const {
 // metrics.csv grows by appending: a long run's is tens of megabytes, neither held in memory
 // nor rewritten. What could not be written yet stays pending (at most kMaxPendingBytes).
 void RunLog::AppendMetrics() {
-  const std::string path = dir_ + "/metrics.csv";
   size_t written = 0;
-  std::string error;
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  if (fd < 0) {
-    error = path + ": cannot open: " + std::strerror(errno);
-  } else {
-    while (written < pending_.size()) {
-      const ssize_t n = ::write(fd, pending_.data() + written, pending_.size() - written);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) {
-        error = path + ": write failed: " + std::strerror(errno);
-        break;
-      }
-      written += static_cast<size_t>(n);
-    }
-    if (error.empty() && ::fdatasync(fd) != 0)
-      error = path + ": fdatasync failed: " + std::strerror(errno);
-    ::close(fd);
-  }
+  std::string error = AppendToFile(dir_ + "/metrics.csv", pending_, &written);
   pending_.erase(0, written);
   if (pending_.size() > kMaxPendingBytes) {
     error += fmt::format("; {} bytes of rows dropped", pending_.size());
