@@ -41,6 +41,22 @@ std::string StatusJson(const RunStatus& s) {
   return o.str();
 }
 
+// Where the last whole row of `csv` (`size` bytes) ends: found in its last 64 KiB, since a
+// long run's file is tens of MB and a row is a few hundred bytes. "" or what went wrong.
+std::string WholeRowsEnd(const std::string& csv, uintmax_t size, uintmax_t* end) {
+  constexpr uintmax_t kTail = 64 << 10;
+  const uintmax_t from = size > kTail ? size - kTail : 0;
+  std::ifstream in(csv, std::ios::binary);
+  std::string tail(size - from, '\0');
+  if (!in.seekg(static_cast<std::streamoff>(from)) ||
+      !in.read(tail.data(), static_cast<std::streamsize>(tail.size())))
+    return csv + ": cannot read its last rows";
+  const size_t newline = tail.rfind('\n');
+  if (newline == std::string::npos) return csv + ": no whole row in its last 64 KiB";
+  *end = from + newline + 1;
+  return "";
+}
+
 }  // namespace
 
 RunLog::RunLog(const std::string& dir, const TrainConfig& config, const Scenario& scenario,
@@ -55,11 +71,11 @@ RunLog::RunLog(const std::string& dir, const TrainConfig& config, const Scenario
   const uintmax_t size = std::filesystem::file_size(csv, ec);
   if (resume && !ec && size > 0) {
     // A crash can leave half a row at the end: the resumed run appends after the last whole one.
-    std::string bytes;
-    if (const std::string error = ReadRegularFile(csv, size, &bytes); !error.empty()) {
+    uintmax_t end = size;
+    if (const std::string error = WholeRowsEnd(csv, size, &end); !error.empty()) {
       spdlog::error("{}; metrics.csv starts again", error);
       Save("metrics.csv", kCsvHeader);
-    } else if (const size_t end = bytes.rfind('\n') + 1; end != bytes.size()) {
+    } else if (end != size) {
       std::filesystem::resize_file(csv, end, ec);
       if (ec) spdlog::error("{}: cannot drop a partial last row: {}", csv, ec.message());
     }

@@ -28,6 +28,13 @@ void AddRows(RunLog* log, int from, int count) {
   log->Write(RunStatus(), /*all=*/true);
 }
 
+// An empty folder of the temporary directory's, named for `name` and this process.
+std::filesystem::path FreshDir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / (name + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
 // The rows: lines after the header, each with every column.
 std::vector<std::string> Rows(const std::string& csv) {
   std::vector<std::string> rows;
@@ -43,9 +50,7 @@ std::vector<std::string> Rows(const std::string& csv) {
 }
 
 TEST(RunLog, MetricsAreAppendedAndAResumeDropsAPartialLastRow) {
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("run_log_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
+  const auto dir = FreshDir("run_log_");
   const auto csv = dir / "metrics.csv";
   {
     RunLog log(dir.string(), TrainConfig(), Scenario(), /*resume=*/false);
@@ -70,6 +75,36 @@ TEST(RunLog, MetricsAreAppendedAndAResumeDropsAPartialLastRow) {
     AddRows(&log, 1, 1);
   }
   EXPECT_EQ(Rows(Slurp(csv)).size(), 1u);
+  std::filesystem::remove_all(dir);
+}
+
+// A resume looks only at the file's end for the last whole row: a long run's file is large.
+TEST(RunLog, AResumeOfALargeFileKeepsEveryWholeRow) {
+  const auto dir = FreshDir("run_log_large_");
+  const auto csv = dir / "metrics.csv";
+  {
+    RunLog log(dir.string(), TrainConfig(), Scenario(), /*resume=*/false);
+    AddRows(&log, 1, 5000);
+  }
+  ASSERT_GT(std::filesystem::file_size(csv), 128u << 10);  // past the 64 KiB looked at
+  std::ofstream(csv, std::ios::app) << "500100,5001,0.5";
+  {
+    RunLog log(dir.string(), TrainConfig(), Scenario(), /*resume=*/true);
+    AddRows(&log, 5001, 1);
+  }
+  std::vector<std::string> rows = Rows(Slurp(csv));
+  ASSERT_EQ(rows.size(), 5001u);
+  EXPECT_EQ(rows[4999].rfind("500000,5000,", 0), 0u);
+  EXPECT_EQ(rows[5000].rfind("500100,5001,", 0), 0u);
+  // A file whose end holds no row end at all (not ours) starts again rather than being cut.
+  std::ofstream(csv, std::ios::trunc) << std::string(70 << 10, 'x');
+  {
+    RunLog log(dir.string(), TrainConfig(), Scenario(), /*resume=*/true);
+    AddRows(&log, 1, 1);
+  }
+  rows = Rows(Slurp(csv));
+  ASSERT_EQ(rows.size(), 1u) << Slurp(csv).substr(0, 200);
+  EXPECT_EQ(rows[0].rfind("100,1,", 0), 0u);
   std::filesystem::remove_all(dir);
 }
 
