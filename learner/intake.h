@@ -61,8 +61,9 @@ class Intake {
   int64_t sequence_gaps() const { return sequence_gaps_; }
 
   static constexpr int kMaxAgents = 1 << 16;
-  // Sampled actions are Gaussian around a mean in about [-1, 1] with a standard deviation
-  // below e^2; rewards per step are sums of a few O(1) terms and penalties.
+  // Sampled actions are Gaussian around a mean in about [-1, 1] (ppo.bound_coef) with a
+  // standard deviation below e^4 (actors refuse weights past it, common/policy.h);
+  // rewards per step are sums of a few O(1) terms and penalties.
   static constexpr float kMaxAction = 100, kMaxReward = 1e4f, kMaxObservation = 1e6f,
                          kMaxLogp = 1e4f;
 
