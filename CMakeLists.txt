@@ -50,6 +50,11 @@ find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CycloneDDS REQUIRED)
 find_package(spdlog REQUIRED)
+# jemalloc for swarm_learner and swarm_actor (tools/CMakeLists.txt), not under a sanitizer,
+# which brings its own malloc.
+if(SWARM_SANITIZE STREQUAL "OFF" AND NOT SWARM_FUZZ)
+  pkg_check_modules(JEMALLOC REQUIRED IMPORTED_TARGET jemalloc)
+endif()
 
 add_subdirectory(idl)
 add_subdirectory(common)

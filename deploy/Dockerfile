@@ -12,7 +12,7 @@ RUN apt-get -qq update \
  && DEBIAN_FRONTEND=noninteractive apt-get -qq install -y --no-install-recommends \
       cmake ninja-build g++ pkg-config libbullet-dev libprotobuf-dev protobuf-compiler \
       libgtest-dev libgmock-dev libbenchmark-dev libeigen3-dev cyclonedds-dev cyclonedds-tools \
-      libspdlog-dev > /dev/null \
+      libspdlog-dev libjemalloc-dev > /dev/null \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./
@@ -35,12 +35,12 @@ RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSWARM_NATIVE=${SWA
 
 FROM debian:bookworm-slim
 # The shared libraries of the two programs (`ldd`): Cyclone DDS (it pulls iceoryx, unused
-# here), Protobuf, Bullet, spdlog and fmt. gnuplot draws the learner's curves.png
+# here), Protobuf, Bullet, spdlog, fmt and jemalloc. gnuplot draws the learner's curves.png
 # (EXTRA_PACKAGES="" for a smaller image without it).
 ARG EXTRA_PACKAGES=gnuplot-nox
 RUN apt-get -qq update \
  && DEBIAN_FRONTEND=noninteractive apt-get -qq install -y --no-install-recommends \
-      libddsc0debian libprotobuf32 libbullet3.24 libspdlog1.10 libfmt9 \
+      libddsc0debian libprotobuf32 libbullet3.24 libspdlog1.10 libfmt9 libjemalloc2 \
       ${EXTRA_PACKAGES} > /dev/null \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/build/tools/swarm_learner /src/build/tools/swarm_actor /usr/local/bin/

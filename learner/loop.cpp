@@ -50,7 +50,7 @@ class LearnerLoop {
       if (log_->WriteDue()) log_->Write(Status(Elapsed()));
       if (!channel_.Take(&f, std::chrono::milliseconds(200))) continue;
       if (intake_.Check(f, trainer_.version()) != Rejection::kNone) continue;
-      if (!Accept(std::move(f))) continue;
+      if (!Accept(f)) continue;
       const UpdateStats u = trainer_.Update(Progress());
       Publish();
       Logged(u);
@@ -64,7 +64,7 @@ class LearnerLoop {
   bool Resume();
   void Publish();
   void PollActors();
-  bool Accept(Fragment f);
+  bool Accept(const Fragment& f);
   void AddToTrainer(const Fragment& f);
   void CountEpisodes(const Fragment& f);
   void Logged(const UpdateStats& u);
@@ -162,8 +162,9 @@ void LearnerLoop::AddToTrainer(const Fragment& f) {
   steps_ += static_cast<int64_t>(f.steps) * f.agents;
 }
 
-// Takes a fragment that passed intake; true when an update is due.
-bool LearnerLoop::Accept(Fragment f) {
+// Takes a fragment that passed intake; true when an update is due. By reference: the loop's
+// fragment keeps its memory for the next sample.
+bool LearnerLoop::Accept(const Fragment& f) {
   incarnations_.insert(f.actor);
   lag_sum_ += trainer_.version() - f.policy_version;
   ++lag_count_;
@@ -174,7 +175,7 @@ bool LearnerLoop::Accept(Fragment f) {
   }
   // One whole fragment from every actor per version, added in actor order: reproducible.
   std::vector<Fragment>& parts = sync_pending_[f.actor];
-  parts.push_back(std::move(f));
+  parts.push_back(f);
   int complete = 0;
   for (const auto& [id, p] : sync_pending_) complete += p.size() == p.front().parts;
   if (complete != opt_.sync_actors) return false;

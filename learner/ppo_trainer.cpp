@@ -115,8 +115,9 @@ void PpoTrainer::Add(const Fragment& f) {
   if (config_.normalize_observations()) obs_stats_.Add(f.obs, static_cast<int>(rows) - n);
   // Normalise with the current statistics and evaluate the critic on every observation,
   // the bootstrap row included.
-  const auto stats = Snapshot();
-  policy_.SetNormalizer(stats->obs_mean, stats->obs_inv_std);
+  std::vector<float> mean, inv_std;
+  if (config_.normalize_observations()) obs_stats_.Normalizer(&mean, &inv_std);
+  policy_.SetNormalizer(std::move(mean), std::move(inv_std));
   policy_.NormalizeInto(f.obs, static_cast<int>(rows), &x_);
   const size_t base = size_;
   const size_t samples = static_cast<size_t>(steps) * n;

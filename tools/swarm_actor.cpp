@@ -13,6 +13,7 @@
 
 #include "actor/actor.h"
 #include "actor/heartbeat.h"
+#include "common/allocator.h"
 #include "common/cli.h"
 #include "common/dds/channel.h"
 #include "learner/config.h"
@@ -94,7 +95,8 @@ void Serve(const Options& opt, uint64_t incarnation, uint64_t seed) {
       throw std::invalid_argument(fmt::format("obs_size {} is not the scenario's ({})", s.obs_size,
                                               swarm::ObservationSize(s.scenario)));
   });
-  spdlog::info("waiting for run {} on DDS domain {}", opt.run, opt.domain);
+  spdlog::info("waiting for run {} on DDS domain {} (malloc: {})", opt.run, opt.domain,
+               swarm::Allocator());
   swarm::RunSpec spec;
   if (!channel.WaitRunSpec(&spec, g_stop)) return;
   // The newest weights (transient-local: a late joiner gets them at once).

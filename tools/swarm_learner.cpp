@@ -142,10 +142,11 @@ swarm::LearnerResult TrainOverDds(const Options& opt, const swarm::TrainConfig& 
   spec.config = config;
   swarm::log::Init("swarm_learner", spec.learner, spdlog::default_logger()->level());
   auto channel = std::make_unique<swarm::DdsLearnerChannel>(spec, opt.domain);
-  spdlog::info("run {} on DDS domain {}, partition {} ({}{})", opt.run, opt.domain,
+  spdlog::info("run {} on DDS domain {}, partition {} ({}{}; malloc: {})", opt.run, opt.domain,
                swarm::PartitionOf(opt.run),
                channel->loopback_default() ? "built-in loopback configuration" : "CYCLONEDDS_URI",
-               channel->security().empty() ? "" : ", DDS Security from " + channel->security());
+               channel->security().empty() ? "" : ", DDS Security from " + channel->security(),
+               swarm::Allocator());
   swarm::LearnerOptions run = opt.learner;
   run.obs_size = spec.obs_size, run.act_size = spec.act_size;
   run.heartbeats = true;
@@ -165,7 +166,6 @@ swarm::LearnerResult TrainOverDds(const Options& opt, const swarm::TrainConfig& 
 
 int main(int argc, char** argv) {
   Options opt = Parse(argc, argv);
-  swarm::KeepLargeBlocks();  // fragments cross threads in both modes
   swarm::TrainConfig config;
   swarm::Scenario scenario;
   try {

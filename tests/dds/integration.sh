@@ -68,6 +68,13 @@ train)
   read -r first last < <(awk -F, 'NR > 1 && $2 != "nan" { v[n++] = $2 }
     END { s = 0; for (i = n - 5; i < n; ++i) s += v[i]; print v[0], s / 5 }' "$work/run/metrics.csv")
   echo "updates $updates, incarnations 3, MCR $first -> $last"
+  # Outside the sanitizers both run on jemalloc (common/allocator.h).
+  if grep -q '^SWARM_SANITIZE:STRING=OFF' "$build/CMakeCache.txt" &&
+    grep -q '^SWARM_FUZZ:BOOL=OFF' "$build/CMakeCache.txt"; then
+    for log in "$work/run.log" "$work/a1.log"; do
+      grep -q "malloc: jemalloc)" "$log" || fail "$(basename "$log"): not on jemalloc: $(grep -o "malloc: [a-z]*" "$log")"
+    done
+  fi
   awk -v a="$first" -v b="$last" 'BEGIN { exit !(b > a + 20) }' || fail "MCR did not rise: $first -> $last"
   ;;
 kill_actor)
