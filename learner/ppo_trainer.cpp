@@ -109,6 +109,23 @@ void PpoTrainer::RecurrentValues(const Fragment& f, std::vector<float>* values,
     if (f.dones[i]) (*final_value)[i] = v_(0, n + k++);
 }
 
+void PpoTrainer::FeedForwardValues(const Fragment& f, std::vector<float>* values,
+                                   std::vector<float>* bootstrap, std::vector<float>* final_value) {
+  const size_t samples = static_cast<size_t>(f.steps) * f.agents, rows = samples + f.agents;
+  critic_.Infer(x_, &v_);
+  values->assign(v_.data(), v_.data() + samples);
+  bootstrap->assign(v_.data() + samples, v_.data() + rows);
+  final_value->assign(samples, 0.0f);
+  const int finals = static_cast<int>(f.final_obs.size() / obs_size_);
+  if (finals == 0) return;
+  nn::Matrix xf, vf;
+  policy_.NormalizeInto(f.final_obs, finals, &xf);
+  critic_.Infer(xf, &vf);
+  int k = 0;
+  for (size_t i = 0; i < samples && k < finals; ++i)
+    if (f.dones[i]) (*final_value)[i] = vf(0, k++);
+}
+
 void PpoTrainer::Add(const Fragment& f) {
   const int n = f.agents, steps = f.steps;
   const size_t rows = static_cast<size_t>(steps + 1) * n;
@@ -124,23 +141,10 @@ void PpoTrainer::Add(const Fragment& f) {
   // The critic's values of every step and the bootstrap row, (t, a) order, and of the ended
   // episodes' last observations, at their done entries.
   std::vector<float> step_value, bootstrap, final_value;
-  if (policy_.recurrent()) {
+  if (policy_.recurrent())
     RecurrentValues(f, &step_value, &bootstrap, &final_value);
-  } else {
-    critic_.Infer(x_, &v_);
-    step_value.assign(v_.data(), v_.data() + samples);
-    bootstrap.assign(v_.data() + samples, v_.data() + rows);
-    final_value.assign(samples, 0.0f);
-    const int finals = static_cast<int>(f.final_obs.size() / obs_size_);
-    if (finals > 0) {
-      nn::Matrix xf, vf;
-      policy_.NormalizeInto(f.final_obs, finals, &xf);
-      critic_.Infer(xf, &vf);
-      int k = 0;
-      for (size_t i = 0; i < samples && k < finals; ++i)
-        if (f.dones[i]) final_value[i] = vf(0, k++);
-    }
-  }
+  else
+    FeedForwardValues(f, &step_value, &bootstrap, &final_value);
   // The critic's outputs are normalised returns: back to the returns' units for GAE.
   if (config_.ppo().normalize_values()) {
     std::vector<float> m, inv;

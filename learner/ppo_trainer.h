@@ -58,6 +58,9 @@ class PpoTrainer : public Trainer {
   // (t, a) order), of the bootstrap row and of the ended episodes' last observations.
   void RecurrentValues(const Fragment& f, std::vector<float>* values, std::vector<float>* bootstrap,
                        std::vector<float>* final_value);
+  // Feed-forward Add, the same from x_ (the fragment's normalised observations).
+  void FeedForwardValues(const Fragment& f, std::vector<float>* values,
+                         std::vector<float>* bootstrap, std::vector<float>* final_value);
   // Gathers minibatch columns for units order_[start, start + units).
   void Gather(int64_t start, int units);
 

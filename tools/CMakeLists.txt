@@ -18,8 +18,8 @@ add_executable(swarm_checkpoint swarm_checkpoint.cpp)
 target_link_libraries(swarm_checkpoint PRIVATE swarm_learner_lib)
 # The two long-lived DDS processes run on jemalloc: on glibc's malloc the learner's RSS grew
 # 0.35-2.7 MiB per 10 minutes in the hour-long soak (0.62 for one living the hour), with
-# fragmentation (docs/reliability.md,
-# "Soak"); common/allocator.h says which malloc a process has.
+# fragmentation (docs/reliability.md, "Soak"). common/allocator.h says which malloc a
+# process has.
 if(TARGET PkgConfig::JEMALLOC)
   target_link_libraries(swarm_learner PRIVATE PkgConfig::JEMALLOC)
   target_link_libraries(swarm_actor PRIVATE PkgConfig::JEMALLOC)
