@@ -1,6 +1,11 @@
+# The viewer's page template goes into the library as a string (tools/viewer.h).
+file(READ viewer.html VIEWER_HTML)
+configure_file(viewer_page.cpp.in viewer_page.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS viewer.html)
 # What the tools share: the controllers that fly a world (scripted, a checkpoint's policy)
-# and replays (recording, drawing).
-add_library(swarm_tools STATIC controller.cpp replay.cpp)
+# and replays (recording, drawing, the 3D viewer).
+add_library(swarm_tools STATIC controller.cpp replay.cpp viewer.cpp
+                               ${CMAKE_CURRENT_BINARY_DIR}/viewer_page.cpp)
 target_link_libraries(swarm_tools PUBLIC swarm_world swarm_learner_lib)
 add_executable(swarm_sim swarm_sim.cpp)
 target_link_libraries(swarm_sim PRIVATE swarm_tools)

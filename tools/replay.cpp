@@ -74,6 +74,7 @@ void RecordGeometry(const World& world, ReplayEpisode* episode) {
 void RecordFrame(const World& world, ReplayEpisode* episode, bool edges) {
   ReplayFrame* f = episode->add_frames();
   f->set_step(world.step());
+  f->set_surround(static_cast<float>(SurroundFraction(world)));
   for (const auto& p : world.agent_positions())
     f->add_agents(p.x), f->add_agents(p.y), f->add_agents(p.z);
   for (const auto& p : world.target_positions())

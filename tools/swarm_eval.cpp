@@ -24,6 +24,7 @@
 #include "learner/checkpoint.h"
 #include "tools/controller.h"
 #include "tools/replay.h"
+#include "tools/viewer.h"
 #include "world/metrics.h"
 #include "world/scenario.h"
 #include "world/world.h"
@@ -38,7 +39,8 @@ Flies a controller over a suite of scenarios and seeds and reports how the swarm
 OUT/eval.json (every episode's metrics, each scenario's mean, std, min and max), OUT/eval.md
 (a table, one row per scenario: means over the episodes with their min-max range) and
 OUT/NAME.png per scenario (the paths of the first seed seen from above, and the surround
-fraction per step of every seed).
+fraction per step of every seed) with OUT/NAME.html, the 3D viewer playing that seed's first
+episode (swarm_replay --html).
 
   --policy CHECKPOINT     fly a learner checkpoint's policy (deterministic actions) instead
                           of the scripted controller; a scenario whose observation differs
@@ -59,7 +61,7 @@ fraction per step of every seed).
                           appended to the scenario's own)
   --jobs N                worlds flown at once, one thread each (default: the cores)
   --out DIR               where the files go (default eval)
-  --no-pictures           no gnuplot pictures
+  --no-pictures           no gnuplot pictures and no viewer pages
   --log-level LEVEL       trace, debug, info (default), warn, error or off
   --help                  this text
 
@@ -496,6 +498,7 @@ struct Report {
   const std::vector<Run>& runs;
   std::vector<Flyer> flyers;          // the main one first
   std::vector<std::string> pictures;  // per entry, "" when none
+  std::vector<std::string> views;     // the 3D viewer's pages (tools/viewer.h), likewise
   double seconds = 0;
 };
 
@@ -519,7 +522,8 @@ std::string EvalJson(const Report& rep) {
     bool failed = false;
     for (const Run& r : rep.runs) failed |= r.entry == static_cast<int>(i) && !r.error.empty();
     o << ", \"status\": " << (failed ? "\"failed\"" : "\"ok\"")
-      << ", \"picture\": " << (rep.pictures[i].empty() ? "null" : JsonString(rep.pictures[i]));
+      << ", \"picture\": " << (rep.pictures[i].empty() ? "null" : JsonString(rep.pictures[i]))
+      << ", \"view\": " << (rep.views[i].empty() ? "null" : JsonString(rep.views[i]));
     if (rep.flyers.size() > 1)
       o << ", \"surround_ratio\": " << JsonNumber(SurroundRatio(rep.runs, i));
     o << ", \"controllers\": {";
@@ -665,7 +669,8 @@ std::string EvalMarkdown(const Report& rep) {
     }
     for (size_t c = 1; c < std::size(kColumns); ++c)
       o << " " << Cell(kColumns[c], StatsOf(kColumns[c], main)) << " |";
-    o << " " << (rep.pictures[i].empty() ? "-" : "[png](" + rep.pictures[i] + ")") << " |\n";
+    o << " " << (rep.pictures[i].empty() ? "-" : "[png](" + rep.pictures[i] + ")")
+      << (rep.views[i].empty() ? "" : " [3D](" + rep.views[i] + ")") << " |\n";
     for (const Run& r : rep.runs)
       if (r.entry == static_cast<int>(i) && !r.error.empty())
         refused.push_back(fmt::format("- {}: seed {} {} failed: {}", e.name, r.seed,
@@ -695,6 +700,20 @@ std::string EvalMarkdown(const Report& rep) {
       << ")\n";
   }
   return o.str();
+}
+
+// Writes OUT/NAME.html for `entry`: the 3D viewer playing the first seed's first episode. ""
+// when it cannot (logged), or when no run of the entry was recorded.
+std::string View(const Options& opt, const Entry& entry, int index, const std::vector<Run>& runs) {
+  for (const Run& r : runs) {
+    if (r.entry != index || !r.picture || !r.error.empty()) continue;
+    swarm::Replay replay;
+    *replay.mutable_scenario() = entry.scenario;
+    *replay.add_episodes() = r.paths;
+    const std::string page = entry.name + ".html";
+    return swarm::WriteViewer(replay, (fs::path(opt.out) / page).string()) ? page : "";
+  }
+  return "";
 }
 
 // Draws OUT/NAME.png for `entry`: the first seed's paths from above, the surround fraction
@@ -811,20 +830,28 @@ int main(int argc, char** argv) {
     spdlog::error("{}: {}", opt.out, ec.message());
     return 1;
   }
-  Report rep{opt, suite, runs, flyers, std::vector<std::string>(suite.size()), 0};
-  int drawn = 0;
+  Report rep{opt,
+             suite,
+             runs,
+             flyers,
+             std::vector<std::string>(suite.size()),
+             std::vector<std::string>(suite.size()),
+             0};
+  int drawn = 0, pages = 0;
   for (size_t i = 0; opt.pictures && i < suite.size(); ++i) {
     if (!suite[i].refused.empty()) continue;
     rep.pictures[i] = Draw(opt, suite[i], static_cast<int>(i), runs, flyers);
-    ok &= !rep.pictures[i].empty();
+    rep.views[i] = View(opt, suite[i], static_cast<int>(i), runs);
+    ok &= !rep.pictures[i].empty() && !rep.views[i].empty();
     drawn += !rep.pictures[i].empty();
+    pages += !rep.views[i].empty();
   }
   rep.seconds = progress.Seconds();
   ok &= swarm::WriteFileAtomicallyOrLog((fs::path(opt.out) / "eval.json").string(), EvalJson(rep));
   ok &=
       swarm::WriteFileAtomicallyOrLog((fs::path(opt.out) / "eval.md").string(), EvalMarkdown(rep));
-  spdlog::info("{} runs in {:.1f}s; wrote {}/eval.json, {}/eval.md and {} pictures{}", runs.size(),
-               rep.seconds, opt.out, opt.out, drawn,
+  spdlog::info("{} runs in {:.1f}s; wrote {}/eval.json, {}/eval.md, {} pictures and {} 3D pages{}",
+               runs.size(), rep.seconds, opt.out, opt.out, drawn, pages,
                ok ? "" : "; some scenarios were refused or failed (see above)");
   return ok ? 0 : 1;
 }

@@ -1,7 +1,10 @@
 // swarm_replay: reads a replay written by swarm_sim --replay and prints it as CSV, one row
 // per agent per step (episode, step, agent, x, y, z, cluster), or draws one episode as a
 // picture (top and side views of the trajectories, and the communication-graph components
-// over time) with gnuplot.
+// over time) with gnuplot, or writes the 3D viewer's page (tools/viewer.h), or prints one
+// frame as JSON.
+#include <google/protobuf/util/json_util.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -13,10 +16,12 @@
 #include "common/cli.h"
 #include "idl/replay.pb.h"
 #include "tools/replay.h"
+#include "tools/viewer.h"
 
 namespace {
 constexpr const char* kUsage =
-    R"(usage: swarm_replay REPLAY.pb [--every N] [--png OUT.png [--episode E]]
+    R"(usage: swarm_replay REPLAY.pb [--every N] [--png OUT.png | --html OUT.html |
+                    --frame STEP] [--episode E]
 
 Prints a replay as CSV on standard output: episode,step,agent,x,y,z,cluster.
   --every N     only every N-th step (default 1)
@@ -24,7 +29,15 @@ Prints a replay as CSV on standard output: episode,step,agent,x,y,z,cluster.
                 (x-y) and side view (x-z) of the agents' (coloured) and targets' (black)
                 paths over the static obstacles (grey; a path breaks where its agent
                 respawns), and the number of communication-graph components per step
-  --episode E   the episode to draw
+  --html OUT    instead, write the 3D viewer: one page that plays every episode in a
+                browser from disk (three.js inlined; no server, no network): agents
+                coloured by sub-swarm (component of the communication graph), their
+                links within D_c, trails, targets, obstacles in their shapes, a time
+                slider, play/pause/speed, an orbit or top camera, the step's metrics
+                (docs/viewer.md)
+  --frame STEP  instead, print the frame of episode E at STEP as JSON (agents, targets,
+                edges, cluster, surround: the replay's own values)
+  --episode E   the episode to draw or print (default 0)
   --log-level L trace, debug, info (default), warn, error or off
   --help        this text
 )";
@@ -72,11 +85,29 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
   spdlog::info("wrote {}", png);
   return 0;
 }
+// Prints the frame of `episode` at `step` as one JSON object.
+int PrintFrame(const swarm::Replay& replay, int episode, int step) {
+  if (episode < 0 || episode >= replay.episodes_size()) {
+    spdlog::error("no episode {} (the replay has {})", episode, replay.episodes_size());
+    return 2;
+  }
+  for (const swarm::ReplayFrame& f : replay.episodes(episode).frames()) {
+    if (f.step() != step) continue;
+    std::string json;
+    google::protobuf::util::JsonPrintOptions options;
+    options.always_print_primitive_fields = true;
+    if (!google::protobuf::util::MessageToJsonString(f, &json, options).ok()) return 1;
+    std::printf("%s\n", json.c_str());
+    return 0;
+  }
+  spdlog::error("episode {} has no frame at step {}", episode, step);
+  return 2;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string path, png;
-  int every = 1, episode = 0;
+  std::string path, png, html;
+  int every = 1, episode = 0, frame = -1;
   swarm::Args args(argc, argv, "swarm_replay", kUsage);
   while (args.Next()) {
     const std::string& arg = args.arg();
@@ -84,6 +115,10 @@ int main(int argc, char** argv) {
       every = std::max(1, static_cast<int>(args.Number()));
     } else if (arg == "--png") {
       png = args.Value();
+    } else if (arg == "--html") {
+      html = args.Value();
+    } else if (arg == "--frame") {
+      frame = static_cast<int>(args.Number());
     } else if (arg == "--episode") {
       episode = static_cast<int>(args.Number());
     } else if (!arg.empty() && arg[0] != '-' && path.empty()) {
@@ -93,6 +128,8 @@ int main(int argc, char** argv) {
     }
   }
   if (path.empty()) args.Usage("no replay file given");
+  if (!png.empty() + !html.empty() + (frame >= 0) > 1)
+    args.Usage("--png, --html and --frame are one each: give one of them");
   swarm::Replay replay;
   try {
     replay = swarm::ReadReplay(path);
@@ -101,6 +138,12 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (!png.empty()) return Draw(replay, episode, png);
+  if (!html.empty()) {
+    if (!swarm::WriteViewer(replay, html)) return 1;
+    spdlog::info("wrote {}: open it in a browser", html);
+    return 0;
+  }
+  if (frame >= 0) return PrintFrame(replay, episode, frame);
   std::printf("episode,step,agent,x,y,z,cluster\n");
   for (const auto& ep : replay.episodes())
     for (const auto& f : ep.frames()) {

@@ -8,3 +8,8 @@ add_test(NAME Train.restarts
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(Train.restarts PROPERTIES RUN_SERIAL TRUE)
 swarm_time_limit(Train.restarts 240)
+# The 3D viewer's page in headless Chromium: the screenshot against the replay.
+add_test(NAME Viewer.screenshot
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+swarm_time_limit(Viewer.screenshot 180)

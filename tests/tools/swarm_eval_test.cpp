@@ -137,11 +137,17 @@ TEST_F(SwarmEvalTest, SuiteGivesAnEntryPerEpisodeAndARowPerScenario) {
     EXPECT_NEAR(summary.at("surround_fraction").struct_value().fields().at("mean").number_value(),
                 mean, 1e-5);
     EXPECT_GT(fs::file_size(o / (std::string(names[i]) + ".png")), 1000u);
+    // The 3D viewer of the first seed's episode: three.js and the replay inlined.
+    const std::string page = Read(o / (std::string(names[i]) + ".html"));
+    EXPECT_PRED2(Contains, page,
+                 "const REPLAY = {\"scenario\":{\"name\":\"" + std::string(names[i]));
+    EXPECT_PRED2(Contains, page, "REVISION=\"111\"");
+    EXPECT_EQ(sc.at("view").string_value(), std::string(names[i]) + ".html");
   }
   const std::string md = Read(o / "eval.md");
   EXPECT_EQ(Rows(md, "small_a"), 1) << md;
   EXPECT_EQ(Rows(md, "small_b"), 1) << md;
-  EXPECT_PRED2(Contains, md, "[png](small_a.png)");
+  EXPECT_PRED2(Contains, md, "[png](small_a.png) [3D](small_a.html)");
   EXPECT_PRED2(Contains, md, "| scenario | surround | first surround step |");
 }
 
