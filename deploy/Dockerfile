@@ -7,12 +7,12 @@
 
 FROM debian:bookworm-slim AS build
 # The packages of `./swarm setup` that the build needs (find_package in CMakeLists.txt asks
-# for GTest and Google Benchmark too, although neither is built here).
+# for GTest and Google Benchmark too, and idl/ for ONNX's schema, although none is built here).
 RUN apt-get -qq update \
  && DEBIAN_FRONTEND=noninteractive apt-get -qq install -y --no-install-recommends \
       cmake ninja-build g++ pkg-config libbullet-dev libprotobuf-dev protobuf-compiler \
       libgtest-dev libgmock-dev libbenchmark-dev libeigen3-dev cyclonedds-dev cyclonedds-tools \
-      libspdlog-dev libjemalloc-dev > /dev/null \
+      libspdlog-dev libjemalloc-dev libonnx-dev > /dev/null \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./
@@ -22,10 +22,11 @@ COPY world world
 COPY actor actor
 COPY learner learner
 COPY tools tools
-# Only the two programs are built: empty tests/, bench/ and fuzz/ instead of the real ones, so that
-# editing a test or a benchmark (tests/deploy/compose.sh among them) does not invalidate the
-# compile's layer cache.
-RUN mkdir tests bench fuzz && touch tests/CMakeLists.txt bench/CMakeLists.txt fuzz/CMakeLists.txt
+# Only the two programs are built: empty tests/, bench/, fuzz/ and python/ instead of the real
+# ones, so that editing a test or a benchmark (tests/deploy/compose.sh among them) does not
+# invalidate the compile's layer cache, and the image needs no pybind11.
+RUN mkdir tests bench fuzz python \
+ && touch tests/CMakeLists.txt bench/CMakeLists.txt fuzz/CMakeLists.txt python/CMakeLists.txt
 # OFF: runs on any x86-64. deploy/build-images.sh sets ON for images that stay on the CPU
 # they were built on (the learner's GEMMs are 3-4x faster with -march=native, FACTS.md).
 ARG SWARM_NATIVE=OFF

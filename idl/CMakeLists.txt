@@ -14,3 +14,16 @@ add_dependencies(swarm_wire swarm_wire_idl_generate)
 target_include_directories(swarm_wire PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(swarm_wire PUBLIC CycloneDDS::ddsc)
 target_compile_options(swarm_wire PRIVATE -w)
+
+# ONNX's own schema (libonnx-dev's onnx.proto, proto2, package onnx) for swarm_export's models:
+# compiled with our protoc, never copied into the tree. protobuf_generate_cpp puts a proto
+# outside the source tree beside the others, so it is included as "idl/onnx.pb.h".
+find_file(SWARM_ONNX_PROTO onnx.proto PATHS /usr/include/onnx NO_DEFAULT_PATH)
+if(NOT SWARM_ONNX_PROTO)
+  message(FATAL_ERROR "onnx.proto not found in /usr/include/onnx: install libonnx-dev")
+endif()
+protobuf_generate_cpp(SWARM_ONNX_SRCS SWARM_ONNX_HDRS ${SWARM_ONNX_PROTO})
+add_library(swarm_onnx_proto STATIC ${SWARM_ONNX_SRCS})
+target_include_directories(swarm_onnx_proto PUBLIC ${PROJECT_BINARY_DIR})
+target_link_libraries(swarm_onnx_proto PUBLIC protobuf::libprotobuf)
+target_compile_options(swarm_onnx_proto PRIVATE -w)

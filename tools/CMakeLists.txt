@@ -29,3 +29,8 @@ if(TARGET PkgConfig::JEMALLOC)
   target_link_libraries(swarm_learner PRIVATE PkgConfig::JEMALLOC)
   target_link_libraries(swarm_actor PRIVATE PkgConfig::JEMALLOC)
 endif()
+# ONNX export of a checkpoint's deterministic policy (docs/export.md).
+add_library(swarm_onnx_export STATIC onnx_export.cpp)
+target_link_libraries(swarm_onnx_export PUBLIC swarm_tools swarm_onnx_proto)
+add_executable(swarm_export swarm_export.cpp)
+target_link_libraries(swarm_export PRIVATE swarm_onnx_export)

@@ -12,7 +12,12 @@ namespace swarm {
 
 CheckpointPolicy ReadCheckpointPolicy(const std::string& path) {
   const CheckpointState st = ReadCheckpoint(path);
-  CheckpointPolicy p{path, st.config(), st.scenario(), PolicyFromCheckpoint(st)};
+  CheckpointPolicy p{.path = path,
+                     .config = st.config(),
+                     .scenario = st.scenario(),
+                     .snapshot = PolicyFromCheckpoint(st),
+                     .steps = st.steps(),
+                     .updates = st.updates()};
   if (!p.snapshot)
     throw CheckpointError(path + ": the checkpoint's weights do not match its config");
   if (st.act_size() != kActionSize)
@@ -20,6 +25,15 @@ CheckpointPolicy ReadCheckpointPolicy(const std::string& path) {
                           std::to_string(st.act_size()) + " dimensions, the world in " +
                           std::to_string(kActionSize));
   return p;
+}
+
+std::unique_ptr<GaussianPolicy> MakePolicy(const CheckpointPolicy& policy, int obs_size, Rng* rng) {
+  auto net = std::make_unique<GaussianPolicy>(obs_size, kActionSize, policy.config.network(), rng,
+                                              policy.config.algorithm() == SAC);
+  if (!policy.snapshot || !net->Load(*policy.snapshot))
+    throw CheckpointError(policy.path + ": the policy's weights do not fit observations of " +
+                          std::to_string(obs_size) + " floats");
+  return net;
 }
 
 std::string ObservationMismatch(const CheckpointPolicy& policy, const Scenario& scenario) {
@@ -43,12 +57,7 @@ Controller::Controller(const CheckpointPolicy* policy, const World& world) : che
   if (policy == nullptr) return;
   const std::string mismatch = ObservationMismatch(*policy, world.scenario());
   if (!mismatch.empty()) throw std::runtime_error(mismatch);
-  policy_ =
-      std::make_unique<GaussianPolicy>(world.obs_size(), kActionSize, policy->config.network(),
-                                       &rng_, policy->config.algorithm() == SAC);
-  if (!policy_->Load(*policy->snapshot))
-    throw std::runtime_error(policy->path + ": the policy expects other observations than " +
-                             world.scenario().name() + " gives");
+  policy_ = MakePolicy(*policy, world.obs_size(), &rng_);
 }
 
 std::string Controller::name() const { return checkpoint_ ? checkpoint_->path : "scripted"; }
@@ -60,11 +69,12 @@ void Controller::Begin(int agents) {
 void Controller::Act(const World& world, std::span<const float> obs, std::span<float> actions) {
   if (!policy_) {
     ScriptedActions(world, actions);
-    return;
+  } else {
+    const int n = world.num_agents();
+    logp_.resize(n);
+    policy_->Act(obs, n, &rng_, /*deterministic=*/true, actions, logp_);
   }
-  const int n = world.num_agents();
-  logp_.resize(n);
-  policy_->Act(obs, n, &rng_, /*deterministic=*/true, actions, logp_);
+  if (observer_) observer_(world, obs, actions);
 }
 
 EpisodeResult PlayEpisode(World* world, Controller* controller, int episode,

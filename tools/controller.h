@@ -2,11 +2,13 @@
 // learner checkpoint's policy with deterministic actions, and one episode played with it.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/messages.h"
@@ -25,11 +27,18 @@ struct CheckpointPolicy {
   TrainConfig config;
   Scenario scenario;  // the one it was trained on: its observation layout is the policy's
   std::shared_ptr<const PolicySnapshot> snapshot;
+  int64_t steps = 0;    // agent-steps the run had consumed when it wrote the checkpoint
+  int64_t updates = 0;  // learner updates by then
 };
 
 // Reads the checkpoint at `path`. Throws CheckpointError naming the file when it cannot be
 // read or its weights do not fit its own config.
 CheckpointPolicy ReadCheckpointPolicy(const std::string& path);
+
+// The checkpoint's network with its weights, for observations of `obs_size` floats (its own
+// scenario's, or one ObservationMismatch finds equal); `rng` initialises it before the weights
+// replace it. Throws CheckpointError naming the file when the weights do not fit.
+std::unique_ptr<GaussianPolicy> MakePolicy(const CheckpointPolicy& policy, int obs_size, Rng* rng);
 
 // "" when `policy` observes `scenario` the way it was trained to; otherwise every block of
 // the observation whose width differs: "checkpoint P expects 18 ToF readings (tof block
@@ -52,11 +61,18 @@ class Controller {
   // `obs` holds the world's observations (World::Observe, or what Step wrote).
   void Act(const World& world, std::span<const float> obs, std::span<float> actions);
 
+  // Sees every Act's observations and the actions it wrote, row after row (swarm_sim
+  // --policy-io records them).
+  using ActObserver =
+      std::function<void(const World&, std::span<const float> obs, std::span<const float> actions)>;
+  void set_act_observer(ActObserver observer) { observer_ = std::move(observer); }
+
  private:
   const CheckpointPolicy* checkpoint_;
   Rng rng_;  // initialises the network before the checkpoint's weights replace it
   std::unique_ptr<GaussianPolicy> policy_;
   std::vector<float> logp_;
+  ActObserver observer_;
 };
 
 // Plays one episode of `world` from where it stands (call world->Reset() between

@@ -1,7 +1,11 @@
 // swarm_sim: runs episodes of a scenario with a controller, prints progress, and writes
-// per-episode metrics (JSON) and optionally a replay (protobuf).
+// per-episode metrics (JSON) and optionally a replay (protobuf) and the policy's inputs and
+// outputs (--policy-io).
+#include <bit>
 #include <chrono>
+#include <cstdint>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -32,13 +36,21 @@ Runs episodes of a scenario and reports how the swarm did.
                           seeded with S and resets it i times
   --metrics OUT.json      write one JSON object per episode, as a JSON array
   --replay OUT.pb         write a replay: geometry once per episode, then every step
+  --policy-io OUT.bin     write what the controller was fed and what it answered, every
+                          step (held in memory until the run ends), little-endian:
+                          header "swarmpio", then int32 version (1), obs_size, act_size,
+                          agents, memory_size (the LSTM's width; 0: feed-forward or
+                          scripted); then per step int32 episode, int32 step (0: the
+                          episode starts, a recurrent policy's state is zero), float32
+                          raw observations [agents][obs_size], float32 actions
+                          [agents][act_size], agents in the policy's row order
   --log-level LEVEL       trace, debug, info (default), warn, error or off
   --quiet                 no progress lines (--log-level warn)
   --help                  this text
 )";
 
 struct Options {
-  std::string scenario, controller = "scripted", distance, metrics, replay, policy;
+  std::string scenario, controller = "scripted", distance, metrics, replay, policy, policy_io;
   int episodes = 1;
   bool has_seed = false;
   uint64_t seed = 0;
@@ -66,6 +78,8 @@ Options Parse(int argc, char** argv) {
       o.metrics = args.Value();
     } else if (arg == "--replay") {
       o.replay = args.Value();
+    } else if (arg == "--policy-io") {
+      o.policy_io = args.Value();
     } else if (arg == "--quiet") {
       spdlog::set_level(spdlog::level::warn);
     } else {
@@ -103,6 +117,34 @@ std::optional<Inputs> Load(const Options& opt) {
   if (opt.has_seed) in.scenario.set_seed(opt.seed);
   return in;
 }
+
+// --policy-io's file (its layout in kUsage): the header, then Record appends one step.
+class PolicyIoRecorder {
+ public:
+  static_assert(std::endian::native == std::endian::little, "--policy-io writes little-endian");
+
+  PolicyIoRecorder(const swarm::World& world, int act_size, int memory_size) : bytes_("swarmpio") {
+    for (int32_t v : {1, world.obs_size(), act_size, world.num_agents(), memory_size}) Append(v);
+  }
+  void Record(const swarm::World& world, std::span<const float> obs,
+              std::span<const float> actions) {
+    if (world.step() == 0) ++episode_;
+    Append(episode_);
+    Append(static_cast<int32_t>(world.step()));
+    Append(obs);
+    Append(actions);
+  }
+  const std::string& bytes() const { return bytes_; }
+
+ private:
+  void Append(int32_t v) { bytes_.append(reinterpret_cast<const char*>(&v), sizeof v); }
+  void Append(std::span<const float> v) {
+    bytes_.append(reinterpret_cast<const char*>(v.data()), v.size_bytes());
+  }
+
+  std::string bytes_;
+  int32_t episode_ = -1;
+};
 
 // Plays the episodes with progress lines; each one's metrics, and its frames into `replay`
 // when not null.
@@ -158,6 +200,13 @@ int main(int argc, char** argv) {
     spdlog::error("{}", e.what());
     return 1;
   }
+  std::optional<PolicyIoRecorder> io;
+  if (!opt.policy_io.empty()) {
+    io.emplace(world, swarm::kActionSize,
+               in->policy ? in->policy->config.network().lstm_size() : 0);
+    controller->set_act_observer([&io](const swarm::World& w, std::span<const float> obs,
+                                       std::span<const float> act) { io->Record(w, obs, act); });
+  }
   swarm::Replay replay;
   if (!opt.replay.empty()) *replay.mutable_scenario() = in->scenario;
   const std::vector<swarm::EpisodeResult> results =
@@ -173,5 +222,6 @@ int main(int argc, char** argv) {
   if (!opt.replay.empty() &&
       !swarm::WriteFileAtomicallyOrLog(opt.replay, swarm::SealReplay(replay)))
     return 1;
+  if (io && !swarm::WriteFileAtomicallyOrLog(opt.policy_io, io->bytes())) return 1;
   return 0;
 }
