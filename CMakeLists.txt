@@ -16,6 +16,11 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 add_compile_options(-Wall -Wextra)
+# Position-independent code everywhere, as the Python module (python/), a shared object, needs
+# of the static libraries it links. Without semantic interposition the code stays as the
+# executables had it (inlining, hence floating-point contraction): nothing is interposed.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-fno-semantic-interposition)
 if(SWARM_NATIVE)
   add_compile_options(-march=native)
 endif()
@@ -67,3 +72,4 @@ enable_testing()
 add_subdirectory(tests)
 add_subdirectory(fuzz)
 add_subdirectory(bench)
+add_subdirectory(python)  # after enable_testing(): it registers its tests

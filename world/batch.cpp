@@ -74,6 +74,7 @@ void WorldBatch::Step(std::span<const float> actions) {
     const bool done = world(w).Step(actions.subspan(w * rows * 3, rows * 3), obs,
                                     std::span<float>(rewards_).subspan(w * rows, rows));
     dones_[w] = done;
+    if (observer_) observer_(w, world(w), done);
     if (done) {
       std::copy(obs.begin(), obs.end(), final_obs_.begin() + w * rows * obs_size_);
       NextEpisode(w);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <vector>
@@ -47,6 +48,10 @@ class WorldBatch : public VectorEnv {
   World& world(int w) { return *slots_[w].copies[slots_[w].member]; }
   const World& world(int w) const { return *slots_[w].copies[slots_[w].member]; }
   int member(int w) const { return slots_[w].member; }
+  // Sees world w after each of its steps in Step(), before the reset that ends its episode
+  // (done): what measures episodes (the Python module's EpisodeMetrics) needs their last step.
+  using StepObserver = std::function<void(int w, const World& world, bool done)>;
+  void set_step_observer(StepObserver observer) { observer_ = std::move(observer); }
 
  private:
   // One world of the batch: its copy of each mixture member drawn so far.
@@ -70,6 +75,7 @@ class WorldBatch : public VectorEnv {
   Rng rng_;
   std::vector<float> obs_, final_obs_, rewards_;
   std::vector<uint8_t> dones_;
+  StepObserver observer_;
 };
 
 }  // namespace swarm

@@ -91,6 +91,26 @@ TEST(WorldBatch, ResetsAWorldWhenItsEpisodeEnds) {
   EXPECT_EQ(batch.world(0).step(), 1);
 }
 
+// The step observer sees every world after every step, an ending episode at its last step
+// (before the reset), in world order.
+TEST(WorldBatch, StepObserverSeesTheLastStepBeforeTheReset) {
+  WorldBatch batch(Busy(20), 2, 1);
+  std::vector<int> seen;  // w * 1000 + the world's step, negative when done
+  batch.set_step_observer([&](int w, const World& world, bool done) {
+    EXPECT_EQ(&world, &batch.world(w));
+    seen.push_back((done ? -1 : 1) * (w * 1000 + world.step()));
+  });
+  std::vector<float> actions(3 * batch.total_agents(), 0.0f);
+  for (int i = 0; i < 21; ++i) batch.Step(actions);
+  ASSERT_EQ(seen.size(), 42u);
+  EXPECT_EQ(seen[0], 1);
+  EXPECT_EQ(seen[1], 1001);
+  EXPECT_EQ(seen[38], -20);
+  EXPECT_EQ(seen[39], -1020);
+  EXPECT_EQ(seen[40], 1);  // the new episode's first step
+  EXPECT_EQ(batch.world(0).step(), 1);
+}
+
 // The paths the forces and the islands add: gravity, drag, wind with gusts, a target that
 // is never tracked (Target.inactive), and either island assignment.
 Scenario Windy(Islands::Assignment assignment) {
