@@ -36,7 +36,8 @@ def parse():
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--eval-seeds", default="1-5", help='"A-B" or "1,4,7"')
     p.add_argument("--threads", type=int, default=1, help="torch threads")
-    p.add_argument("--out", default="ppo_exp1a", help="policy.pt, curve.csv, curve.png go here")
+    p.add_argument("--out", default=str(ROOT / "runs" / "ppo_exp1a"),
+                   help="policy.pt, curve.csv, curve.png go here (default runs/ppo_exp1a)")
     return p.parse_args()
 
 
