@@ -27,8 +27,9 @@ observations (num_envs * agents_per_world, observation_size) float32, rewards
 (num_envs * agents_per_world,) float32, actions (num_envs * agents_per_world, 3) float32.
 training=True flies the scenario as training does (its `training` overlay and mixture).
 
-ZERO COPY: observations, rewards, dones (= truncated) and final_observations are NumPy views
-of the batch's own buffers; the next step() overwrites them in place (copy what you keep).
+ZERO COPY: observations, rewards, dones (= truncated) and final_observations are read-only
+NumPy views of the batch's own buffers; the next step() overwrites them in place (copy what
+you keep, and what you change).
 A reset() that rebuilds the batch returns new views; the old ones keep their last values.
 
 A world whose episode ends (at its time limit: truncated, never terminated) is reset inside
@@ -47,9 +48,10 @@ the final_observations view}. The GIL is released while the worlds step.)";
 
 constexpr const char* kResetDoc = R"(reset(seed=None) -> (obs, info)
 
-Builds the batch anew from `seed` (default: the constructor's), so that the episodes that
-follow are those of a new VectorEnv(scenario, num_envs, seed): reproducible. Nothing is
-rebuilt while the batch has not stepped since it was built from that seed.)";
+Builds the batch anew from `seed` (default: the constructor's) at the progress of the last
+set_progress, so that the episodes that follow are those of a new VectorEnv(scenario,
+num_envs, seed) given that progress: reproducible. Nothing is rebuilt while the batch has not
+stepped since it was built from that seed at that progress.)";
 
 void BindEpisodeResult(py::module_& m) {
   py::class_<EventResponse>(m, "EventResponse", "How the swarm answered one scenario event.")

@@ -21,6 +21,7 @@
 
 #include "common/atomic_file.h"
 #include "common/cli.h"
+#include "common/json.h"
 #include "learner/checkpoint.h"
 #include "tools/controller.h"
 #include "tools/replay.h"
@@ -461,18 +462,7 @@ std::vector<const swarm::EpisodeResult*> EpisodesOf(const std::vector<Run>& runs
   return out;
 }
 
-std::string JsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\')
-      o += '\\', o += c;
-    else if (static_cast<unsigned char>(c) < 0x20)
-      o += fmt::format("\\u{:04x}", c);
-    else
-      o += c;
-  }
-  return o + "\"";
-}
+using swarm::JsonString;
 
 std::string JsonNumber(double x) { return std::isfinite(x) ? fmt::format("{}", x) : "null"; }
 

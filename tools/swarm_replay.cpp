@@ -56,13 +56,9 @@ int Components(const swarm::ReplayFrame& f) {
   return count;
 }
 
-// Draws episode `episode` into `png`: top and side views of the paths, and the components
-// of the communication graph per step.
+// Draws episode `episode` (one the replay has) into `png`: top and side views of the paths, and the
+// components of the communication graph per step.
 int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
-  if (episode < 0 || episode >= replay.episodes_size()) {
-    spdlog::error("no episode {} (the replay has {})", episode, replay.episodes_size());
-    return 2;
-  }
   const swarm::ReplayEpisode& ep = replay.episodes(episode);
   const swarm::PlotFolder dir("swarm_replay");
   swarm::WritePaths(replay, ep, dir.path());
@@ -85,12 +81,9 @@ int Draw(const swarm::Replay& replay, int episode, const std::string& png) {
   spdlog::info("wrote {}", png);
   return 0;
 }
+
 // Prints the frame of `episode` at `step` as one JSON object.
 int PrintFrame(const swarm::Replay& replay, int episode, int step) {
-  if (episode < 0 || episode >= replay.episodes_size()) {
-    spdlog::error("no episode {} (the replay has {})", episode, replay.episodes_size());
-    return 2;
-  }
   for (const swarm::ReplayFrame& f : replay.episodes(episode).frames()) {
     if (f.step() != step) continue;
     std::string json;
@@ -136,6 +129,10 @@ int main(int argc, char** argv) {
   } catch (const std::runtime_error& e) {
     spdlog::error("{}", e.what());
     return 1;
+  }
+  if ((!png.empty() || frame >= 0) && (episode < 0 || episode >= replay.episodes_size())) {
+    spdlog::error("no episode {} (the replay has {})", episode, replay.episodes_size());
+    return 2;
   }
   if (!png.empty()) return Draw(replay, episode, png);
   if (!html.empty()) {

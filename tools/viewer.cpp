@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/atomic_file.h"
+#include "common/json.h"
 #include "common/log.h"
 
 namespace swarm {
@@ -39,20 +40,6 @@ std::string Base64(const void* data, size_t size) {
 template <class T>
 std::string Base64Of(const std::vector<T>& values) {
   return '"' + Base64(values.data(), values.size() * sizeof(T)) + '"';
-}
-
-// A JSON string that is also safe inside <script> and HTML: no "</".
-std::string JsonString(std::string_view s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\')
-      out += '\\', out += c;
-    else if (static_cast<unsigned char>(c) < 0x20 || c == '<' || c == '>' || c == '&')
-      out += fmt::format("\\u{:04x}", static_cast<unsigned char>(c));
-    else
-      out += c;
-  }
-  return out + '"';
 }
 
 std::string ReadScript(const std::string& name) {

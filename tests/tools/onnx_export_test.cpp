@@ -4,7 +4,6 @@
 // with python3-onnx) checks each model and evaluates it on what swarm_sim fed the policy:
 // PPO and SAC, feed-forward and recurrent. Bad input exits non-zero with the reason logged.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -17,6 +16,7 @@
 #include "common/rng.h"
 #include "learner/checkpoint.h"
 #include "learner/trainer.h"
+#include "tests/run_command.h"
 #include "world/scenario.h"
 #include "world/world_model.h"
 
@@ -24,6 +24,7 @@ namespace swarm {
 namespace {
 
 namespace fs = std::filesystem;
+using test::RunCommand;
 
 bool Contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
@@ -100,16 +101,6 @@ class OnnxExportTest : public ::testing::Test {
     return WriteCheckpoint((dir_ / "ckpt").string(), st, 1);
   }
 
-  // Runs `command`; its exit status, and what it printed into *output.
-  static int Run(const std::string& command, std::string* output) {
-    FILE* p = popen((command + " 2>&1").c_str(), "r");
-    if (p == nullptr) return -1;
-    output->clear();
-    char buf[4096];
-    for (size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) output->append(buf, n);
-    const int status = pclose(p);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  }
   static std::string Tool(const std::string& name) {
     return std::string(SWARM_BINARY_DIR) + "/tools/" + name;
   }
@@ -119,17 +110,17 @@ class OnnxExportTest : public ::testing::Test {
   void ExportAndCompare(const std::string& ckpt, const std::string& algorithm) {
     const std::string model = (dir_ / "policy.onnx").string(), io = (dir_ / "io.bin").string();
     std::string out;
-    ASSERT_EQ(Run(Tool("swarm_export") + " " + ckpt + " --onnx " + model, &out), 0) << out;
-    ASSERT_EQ(
-        Run(Tool("swarm_sim") + " --policy " + ckpt + " --episodes 3 --quiet --policy-io " + io,
-            &out),
-        0)
+    ASSERT_EQ(RunCommand(Tool("swarm_export") + " " + ckpt + " --onnx " + model, &out), 0) << out;
+    ASSERT_EQ(RunCommand(Tool("swarm_sim") + " --policy " + ckpt +
+                             " --episodes 3 --quiet --policy-io " + io,
+                         &out),
+              0)
         << out;
     ASSERT_TRUE(fs::exists("/usr/bin/python3")) << "needs Debian's python3 with python3-onnx";
-    const int rc = Run("/usr/bin/python3 " + std::string(SWARM_SOURCE_DIR) +
-                           "/tests/tools/onnx_export_check.py " + model + " " + io + " --layout " +
-                           LayoutArg(Small()) + " --algorithm " + algorithm,
-                       &out);
+    const int rc = RunCommand("/usr/bin/python3 " + std::string(SWARM_SOURCE_DIR) +
+                                  "/tests/tools/onnx_export_check.py " + model + " " + io +
+                                  " --layout " + LayoutArg(Small()) + " --algorithm " + algorithm,
+                              &out);
     std::cout << out;  // the measured difference, for docs/export.md
     EXPECT_EQ(rc, 0) << out;
     EXPECT_PRED2(Contains, out, "over 1500 observations");
@@ -161,28 +152,30 @@ TEST_F(OnnxExportTest, BadInputIsRefusedWithTheReason) {
   const std::string model = (dir_ / "policy.onnx").string();
   std::string out;
   EXPECT_EQ(
-      Run(Tool("swarm_export") + " " + (dir_ / "none.pb").string() + " --onnx " + model, &out), 1);
+      RunCommand(Tool("swarm_export") + " " + (dir_ / "none.pb").string() + " --onnx " + model,
+                 &out),
+      1);
   EXPECT_PRED2(Contains, out, "none.pb");
   EXPECT_PRED2(Contains, out, "[error]");
 
   const fs::path cut = dir_ / "cut.pb";
   fs::copy_file(ckpt, cut);
   fs::resize_file(cut, fs::file_size(cut) / 2);
-  EXPECT_EQ(Run(Tool("swarm_export") + " " + cut.string() + " --onnx " + model, &out), 1);
+  EXPECT_EQ(RunCommand(Tool("swarm_export") + " " + cut.string() + " --onnx " + model, &out), 1);
   EXPECT_PRED2(Contains, out, "cut.pb");
   EXPECT_FALSE(fs::exists(model));
 
   const std::string nowhere = (dir_ / "no-such-dir/policy.onnx").string();
-  EXPECT_EQ(Run(Tool("swarm_export") + " " + ckpt + " --onnx " + nowhere, &out), 1);
+  EXPECT_EQ(RunCommand(Tool("swarm_export") + " " + ckpt + " --onnx " + nowhere, &out), 1);
   EXPECT_PRED2(Contains, out, "no-such-dir");
-  EXPECT_EQ(Run(Tool("swarm_export") + " " + ckpt + " --onnx " + dir_.string(), &out), 1);
+  EXPECT_EQ(RunCommand(Tool("swarm_export") + " " + ckpt + " --onnx " + dir_.string(), &out), 1);
   EXPECT_PRED2(Contains, out, "[error]");
 
-  EXPECT_EQ(Run(Tool("swarm_export") + " --onnx " + model, &out), 2);
+  EXPECT_EQ(RunCommand(Tool("swarm_export") + " --onnx " + model, &out), 2);
   EXPECT_PRED2(Contains, out, "usage: swarm_export");
-  EXPECT_EQ(Run(Tool("swarm_export") + " " + ckpt, &out), 2);
+  EXPECT_EQ(RunCommand(Tool("swarm_export") + " " + ckpt, &out), 2);
   EXPECT_PRED2(Contains, out, "--onnx");
-  EXPECT_EQ(Run(Tool("swarm_export") + " --help", &out), 0);
+  EXPECT_EQ(RunCommand(Tool("swarm_export") + " --help", &out), 0);
   EXPECT_PRED2(Contains, out, "metadata_props");
 }
 

@@ -4,7 +4,6 @@
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -15,6 +14,7 @@
 
 #include "learner/checkpoint.h"
 #include "learner/trainer.h"
+#include "tests/run_command.h"
 #include "world/scenario.h"
 
 namespace swarm {
@@ -66,13 +66,8 @@ class SwarmEvalTest : public ::testing::Test {
 
   // Runs swarm_eval with `args`; its exit status, and what it logged into *output.
   int Eval(const std::string& args, std::string* output) {
-    const std::string cmd = std::string(SWARM_BINARY_DIR) + "/tools/swarm_eval " + args + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    output->clear();
-    char buf[4096];
-    for (size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) output->append(buf, n);
-    const int status = pclose(p);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return swarm::test::RunCommand(std::string(SWARM_BINARY_DIR) + "/tools/swarm_eval " + args,
+                                   output);
   }
 
   static Struct ParseJson(const std::string& text) {

@@ -3,7 +3,6 @@
 #include "world/scenario.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include "tests/run_command.h"
 
 namespace swarm {
 namespace {
@@ -435,17 +436,7 @@ TEST(MixtureMembersTest, MergesEachMemberOntoTheTrainedScenario) {
   EXPECT_EQ(MixtureMembers(plain)[0].SerializeAsString(), plain.SerializeAsString());
 }
 
-// Runs a shell command, returns its exit status and its stdout and stderr together.
-int RunCommand(const std::string& command, std::string* output) {
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  output->clear();
-  size_t got;
-  while ((got = fread(buffer, 1, sizeof buffer, pipe)) > 0) output->append(buffer, got);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using swarm::test::RunCommand;
 
 const std::string kSim = SWARM_BINARY_DIR "/tools/swarm_sim";
 
